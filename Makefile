@@ -1,0 +1,217 @@
+# endocast build. GNU make.
+#   make                 static + shared library, tools
+#   make check           build and run the cmocka test suite
+#   make sanitize        the test suite under ASan+UBSan, then TSan
+#   make demo            phantoms + progressive fly-through of the bronchus
+#   make bench           benchmarks
+#   make deps            install the Debian packages the build needs (root)
+#   make install         PREFIX=/usr/local DESTDIR=
+# Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 (default: detected),
+#          EC_THREADS=0 (no pthreads), WERROR=1, O= (build directory)
+
+MAJOR := 0
+MINOR := 1
+PATCH := 0
+VERSION := $(MAJOR).$(MINOR).$(PATCH)
+
+PREFIX ?= /usr/local
+LIBDIR ?= $(PREFIX)/lib
+INCLUDEDIR ?= $(PREFIX)/include
+BINDIR ?= $(PREFIX)/bin
+PKGCONFIGDIR ?= $(LIBDIR)/pkgconfig
+DESTDIR ?=
+
+CC ?= cc
+PKG_CONFIG ?= pkg-config
+O ?= build
+EC_THREADS ?= 1
+
+have = $(shell $(PKG_CONFIG) --exists $(1) 2>/dev/null && echo 1 || echo 0)
+WITH_PNG ?= $(call have,libpng)
+WITH_EXR ?= $(call have,OpenEXR)
+WITH_ZLIB ?= $(call have,zlib)
+HAVE_CMOCKA := $(call have,cmocka)
+
+WARN := -std=c99 -Wall -Wextra -Wshadow -Wcast-align -Wstrict-prototypes \
+        -Wmissing-prototypes -Wvla -Wundef -Wpointer-arith -Wformat=2
+ifeq ($(WERROR),1)
+WARN += -Werror
+endif
+OPT ?= -O2 -g
+# -ffp-contract=off: no fused multiply-add, so every path rounds alike.
+BASEFLAGS := $(WARN) $(OPT) -ffp-contract=off -fno-math-errno \
+             -fvisibility=hidden -Iinclude -Isrc -DEC_BUILD \
+             -DEC_THREADS=$(EC_THREADS)
+CFLAGS ?=
+LDFLAGS ?=
+ALL_CFLAGS = $(BASEFLAGS) $(CFLAGS)
+
+ifeq ($(EC_THREADS),1)
+THREAD_LIBS := -lpthread
+endif
+CORE_LIBS := -lm $(THREAD_LIBS)
+
+IO_CFLAGS :=
+IO_LIBS :=
+IO_PC :=
+ifeq ($(WITH_PNG),1)
+IO_CFLAGS += -DEC_WITH_PNG=1 $(shell $(PKG_CONFIG) --cflags libpng)
+IO_LIBS += $(shell $(PKG_CONFIG) --libs libpng)
+IO_PC += libpng
+endif
+ifeq ($(WITH_EXR),1)
+IO_CFLAGS += -DEC_WITH_EXR=1 $(shell $(PKG_CONFIG) --cflags OpenEXR)
+IO_LIBS += -lOpenEXRCore-3_1
+IO_PC += OpenEXR
+endif
+ifeq ($(WITH_ZLIB),1)
+IO_CFLAGS += -DEC_WITH_ZLIB=1 $(shell $(PKG_CONFIG) --cflags zlib)
+IO_LIBS += $(shell $(PKG_CONFIG) --libs zlib)
+IO_PC += zlib
+endif
+
+CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
+            src/classify.c src/march.c src/render.c src/sched.c src/cpu.c
+IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c
+LIB_SRC := $(CORE_SRC) $(IO_SRC)
+
+LIB_OBJ := $(LIB_SRC:%.c=$(O)/obj/%.o)
+PIC_OBJ := $(LIB_SRC:%.c=$(O)/pic/%.o)
+
+STATIC := $(O)/libendocast.a
+SHARED := $(O)/libendocast.so.$(VERSION)
+SONAME := libendocast.so.$(MAJOR)
+
+TOOLS := $(O)/endocast-render $(O)/endocast-phantom
+TEST_SRC := $(wildcard tests/test_*.c)
+TESTS := $(TEST_SRC:tests/%.c=$(O)/tests/%)
+BENCH_SRC := $(wildcard bench/bench_*.c)
+BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
+
+.PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
+        demo bench deps install install-pc install-static install-shared \
+        install-includes uninstall clean features symbols
+
+all: features lib examples
+
+lib: $(STATIC) $(SHARED)
+
+features:
+	@echo "endocast $(VERSION): PNG writer $(if $(filter 1,$(WITH_PNG)),on,OFF (libpng not found: apt-get install libpng-dev))," \
+	      "EXR writer $(if $(filter 1,$(WITH_EXR)),on,OFF (OpenEXR not found: apt-get install libopenexr-dev))," \
+	      "gzip NRRD $(if $(filter 1,$(WITH_ZLIB)),on,OFF (zlib not found: apt-get install zlib1g-dev))," \
+	      "threads $(if $(filter 1,$(EC_THREADS)),on,off)"
+
+$(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -c $< -o $@
+
+$(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -fPIC -c $< -o $@
+
+$(O)/obj/%.o: %.c include/endocast.h $(wildcard src/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(O)/pic/%.o: %.c include/endocast.h $(wildcard src/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -fPIC -c $< -o $@
+
+$(STATIC): $(LIB_OBJ)
+	@rm -f $@
+	$(AR) rcs $@ $^
+
+$(SHARED): $(PIC_OBJ) src/endocast.map
+	$(CC) -shared -Wl,-soname,$(SONAME) -Wl,--version-script=src/endocast.map \
+	    $(LDFLAGS) -o $@ $(PIC_OBJ) $(IO_LIBS) $(CORE_LIBS)
+	ln -sf libendocast.so.$(VERSION) $(O)/$(SONAME)
+	ln -sf $(SONAME) $(O)/libendocast.so
+
+examples: $(TOOLS)
+
+$(O)/endocast-render: examples/endocast-render.c $(STATIC)
+	@mkdir -p $(O)
+	$(CC) $(ALL_CFLAGS) -o $@ $< $(STATIC) $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
+
+$(O)/endocast-phantom: examples/endocast-phantom.c $(STATIC)
+	@mkdir -p $(O)
+	$(CC) $(ALL_CFLAGS) -o $@ $< $(STATIC) $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
+
+# Tests link the static library so that they can reach internal functions.
+$(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
+	    $(LDFLAGS) -lcmocka $(IO_LIBS) $(CORE_LIBS)
+
+check: features $(TESTS) $(TOOLS)
+ifneq ($(HAVE_CMOCKA),1)
+	@echo "cmocka not found: apt-get install libcmocka-dev (or: make deps)"; exit 1
+endif
+	@fail=0; for t in $(TESTS); do \
+	    echo "== $$t"; EC_TOOLS=$(O) $$t || fail=1; done; \
+	    sh tests/cli_test.sh $(O) || fail=1; \
+	    if [ $$fail -ne 0 ]; then echo "check: FAILED"; exit 1; fi; \
+	    echo "check: all test binaries passed"
+
+# Sanitizer builds live in their own build directories.
+SAN_COMMON := OPT="-O1 -g -fno-omit-frame-pointer" WERROR=$(WERROR)
+check-asan:
+	$(MAKE) O=$(O)-asan $(SAN_COMMON) \
+	    CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all" \
+	    LDFLAGS="-fsanitize=address,undefined" check
+check-ubsan: check-asan
+check-tsan:
+	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
+	    LDFLAGS="-fsanitize=thread" EC_TSAN_ONLY=1 $(O)-tsan/tests/test_threads
+	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_threads
+sanitize: check-asan check-tsan
+
+symbols: $(SHARED)
+	@bad=$$(nm -D --defined-only $(SHARED) | awk '{print $$3}' | grep -v '^ec_' | grep -v '^_' ); \
+	    if [ -n "$$bad" ]; then echo "exported non-ec_ symbols: $$bad"; exit 1; fi; \
+	    echo "symbols: only ec_* exported"
+
+bench: $(BENCHES)
+	@for b in $(BENCHES); do $$b; done
+
+$(O)/bench/%: bench/%.c $(STATIC)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
+	    $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
+
+demo: all
+	sh examples/demo.sh $(O)
+
+deps:
+	sh .ci/deps.sh
+
+install: install-pc install-static install-shared install-includes
+
+install-includes:
+	install -d $(DESTDIR)$(INCLUDEDIR)
+	install -m 644 include/endocast.h include/ec_io.h $(DESTDIR)$(INCLUDEDIR)
+
+install-static: $(STATIC)
+	install -d $(DESTDIR)$(LIBDIR)
+	install -m 644 $(STATIC) $(DESTDIR)$(LIBDIR)
+
+install-shared: $(SHARED)
+	install -d $(DESTDIR)$(LIBDIR)
+	install -m 755 $(SHARED) $(DESTDIR)$(LIBDIR)
+	ln -sf libendocast.so.$(VERSION) $(DESTDIR)$(LIBDIR)/$(SONAME)
+	ln -sf $(SONAME) $(DESTDIR)$(LIBDIR)/libendocast.so
+
+install-pc:
+	install -d $(DESTDIR)$(PKGCONFIGDIR)
+	printf 'prefix=%s\nlibdir=%s\nincludedir=%s\n\nName: endocast\nDescription: lossless progressive volume ray casting for virtual endoscopy\nVersion: %s\nLibs: -L$${libdir} -lendocast\nLibs.private: -lpthread -lm\nRequires.private: %s\nCflags: -I$${includedir}\n' \
+	    '$(PREFIX)' '$(LIBDIR)' '$(INCLUDEDIR)' '$(VERSION)' '$(IO_PC)' \
+	    > $(DESTDIR)$(PKGCONFIGDIR)/endocast.pc
+
+uninstall:
+	rm -f $(DESTDIR)$(INCLUDEDIR)/endocast.h $(DESTDIR)$(INCLUDEDIR)/ec_io.h
+	rm -f $(DESTDIR)$(LIBDIR)/libendocast.a $(DESTDIR)$(LIBDIR)/libendocast.so*
+	rm -f $(DESTDIR)$(PKGCONFIGDIR)/endocast.pc
+
+clean:
+	rm -rf $(O) $(O)-asan $(O)-tsan

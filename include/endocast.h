@@ -1,0 +1,357 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * endocast: lossless progressive perspective volume ray casting for virtual
+ * endoscopy.
+ *
+ * One umbrella header, plain C99, usable from C++ and through FFI (ctypes,
+ * cffi, bindgen): opaque handles, fixed-width fields, status codes, option
+ * structs that start with their own size and are filled by exported
+ * initializer functions.
+ *
+ * Objects and their life cycle
+ *   ec_ctx      allocator, limits, last error message of setup calls.
+ *   ec_volume   scalar field (u8/u16/i16/f32), copied or borrowed.
+ *   ec_pyramid  min/max block hierarchy of one volume (TF independent).
+ *   ec_tf       transfer function table (SPEC section 2).
+ *   ec_render   one renderer for one pyramid and image size; owns every
+ *               per-image buffer and its worker threads, so a frame
+ *               allocates nothing.
+ * Children must be destroyed before their parents (render before pyramid
+ * before volume before ctx). Every *_destroy(NULL) is a no-op.
+ *
+ * Thread safety
+ *   A ctx is configured from one thread: calls that take a non-const ctx
+ *   must not run concurrently on the same ctx. Volumes, pyramids and TFs are
+ *   immutable after creation and may be read by many renderers at once.
+ *   Separate renderers may run concurrently on separate threads; one renderer
+ *   is not re-entrant (one ec_render_run at a time, and no ec_render_* call
+ *   on it from inside its own level callback except the const getters).
+ *
+ * Errors
+ *   Every fallible function returns ec_status (EC_OK = 0). Setup calls store
+ *   a message in their ctx (ec_ctx_last_error); renderer calls store it in the
+ *   renderer (ec_render_last_error). The library never prints, never exits and
+ *   keeps no global mutable state.
+ */
+#ifndef ENDOCAST_H
+#define ENDOCAST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(_WIN32) && !defined(EC_STATIC)
+#  if defined(EC_BUILD)
+#    define EC_API __declspec(dllexport)
+#  else
+#    define EC_API __declspec(dllimport)
+#  endif
+#elif defined(__GNUC__)
+#  define EC_API __attribute__((visibility("default")))
+#else
+#  define EC_API
+#endif
+
+#define EC_VERSION_MAJOR 0
+#define EC_VERSION_MINOR 1
+#define EC_VERSION_PATCH 0
+#define EC_VERSION_NUMBER \
+    (EC_VERSION_MAJOR * 10000 + EC_VERSION_MINOR * 100 + EC_VERSION_PATCH)
+
+/* Run-time version of the loaded library: EC_VERSION_NUMBER and "0.1.0". */
+EC_API uint32_t ec_version_number(void);
+EC_API const char *ec_version_string(void);
+
+/* ---------------------------------------------------------------- status */
+
+typedef int32_t ec_status;
+
+/* Explicit values, append-only, never renumbered. */
+enum {
+    EC_OK = 0,
+    EC_EINVAL = 1,        /* invalid argument (NULL, range, degenerate) */
+    EC_ENOMEM = 2,        /* an allocation failed */
+    EC_EOVERFLOW = 3,     /* a size computation overflowed or hit a limit */
+    EC_EBADSTATE = 4,     /* object unusable after an earlier failure, or
+                             a call made in the wrong order */
+    EC_ECANCELLED = 5,    /* the level callback asked to stop */
+    EC_ENONFINITE = 6,    /* NaN or infinity where a finite number is needed */
+    EC_EUNSUPPORTED = 7,  /* feature not built in (e.g. no PNG/EXR writer) */
+    EC_EIO = 8,           /* file could not be opened, read or written */
+    EC_EFORMAT = 9,       /* malformed file contents */
+    EC_ENOTF = 10,        /* render called before a transfer function was set */
+    EC_ETHREAD = 11       /* worker threads could not be created */
+};
+
+/* A static, never-NULL description of a status code ("unknown status" for
+ * values this version does not know). */
+EC_API const char *ec_status_str(ec_status s);
+
+/* ------------------------------------------------------------ allocation */
+
+/* User allocator: alloc returns memory aligned to `align` (a power of two,
+ * at most 64) or NULL; free accepts NULL. Called from the thread that calls
+ * the create/build function; never while a frame renders. */
+typedef struct ec_allocator {
+    void *(*alloc)(void *user, size_t size, size_t align);
+    void (*free)(void *user, void *ptr);
+    void *user;
+} ec_allocator;
+
+/* Optional error hook, called on the failing thread with the same message
+ * that ec_ctx_last_error / ec_render_last_error return afterwards. */
+typedef void (*ec_error_fn)(void *user, ec_status status, const char *msg);
+
+/* ------------------------------------------------------------------- ctx */
+
+typedef struct ec_ctx ec_ctx;
+
+typedef struct ec_ctx_desc {
+    size_t struct_size;        /* sizeof(ec_ctx_desc) */
+    ec_allocator allocator;    /* alloc == NULL: libc */
+    ec_error_fn error_fn;      /* may be NULL */
+    void *error_user;
+    uint64_t max_volume_bytes; /* 0: no limit beyond SIZE_MAX */
+    int32_t max_dim;           /* largest nx/ny/nz accepted; 0: 32768 */
+} ec_ctx_desc;
+
+/* Fills *desc with defaults (libc allocator, no hook, no limits). */
+EC_API void ec_ctx_desc_init(ec_ctx_desc *desc);
+
+/* Creates a ctx. desc may be NULL for defaults. Allocates the ctx only. */
+EC_API ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out);
+EC_API void ec_ctx_destroy(ec_ctx *ctx);
+
+/* Message of the last failed setup call on this ctx ("" if none). The
+ * pointer stays valid until the next call on the ctx. */
+EC_API const char *ec_ctx_last_error(const ec_ctx *ctx);
+
+/* ---------------------------------------------------------------- volume */
+
+typedef struct ec_volume ec_volume;
+
+enum {
+    EC_U8 = 1,
+    EC_U16 = 2,
+    EC_I16 = 3,
+    EC_F32 = 4
+};
+
+enum {
+    EC_VOLUME_BORROW = 1u << 0  /* keep the caller's buffer, do not copy */
+};
+
+/* Largest |value| accepted in an f32 volume: keeps every difference,
+ * gradient and dot product of the rendering model finite. */
+#define EC_F32_MAX_ABS 1e15f
+/* Accepted spacing range (mm). */
+#define EC_SPACING_MIN 1e-4f
+#define EC_SPACING_MAX 1e4f
+
+typedef struct ec_volume_desc {
+    size_t struct_size;    /* sizeof(ec_volume_desc) */
+    int32_t nx, ny, nz;    /* >= 2 each */
+    int32_t type;          /* EC_U8, EC_U16, EC_I16, EC_F32 */
+    float spacing[3];      /* mm, in [EC_SPACING_MIN, EC_SPACING_MAX] */
+    float origin[3];       /* mm */
+    const void *data;      /* voxel (i,j,k) at data + i*elem + j*row_stride
+                              + k*slice_stride, x fastest */
+    size_t row_stride;     /* bytes between rows; 0: packed (nx*elem) */
+    size_t slice_stride;   /* bytes between slices; 0: ny*row_stride */
+    uint32_t flags;        /* EC_VOLUME_BORROW */
+} ec_volume_desc;
+
+EC_API void ec_volume_desc_init(ec_volume_desc *desc);
+
+/* Creates a volume. Without EC_VOLUME_BORROW the voxels are copied (packed)
+ * and desc->data may be freed afterwards; with it the buffer must outlive
+ * the volume and stay unchanged, and data and strides must be multiples of
+ * the element size. f32 volumes are scanned: NaN, infinity and
+ * |v| > EC_F32_MAX_ABS give EC_ENONFINITE / EC_EINVAL. Allocates the copy. */
+EC_API ec_status ec_volume_create(ec_ctx *ctx, const ec_volume_desc *desc,
+                                  ec_volume **out);
+EC_API void ec_volume_destroy(ec_volume *vol);
+
+/* ------------------------------------------------------------ pyramid */
+
+typedef struct ec_pyramid ec_pyramid;
+
+#define EC_LEAF_MIN 2
+#define EC_LEAF_MAX 32
+#define EC_LEAF_DEFAULT 4
+
+/* Builds the min/max block hierarchy: leaf blocks of leaf_size^3 cells (the
+ * cube between 8 voxels is a cell), each storing the min and max of every
+ * voxel a trilinear sample inside it may read, and coarser levels of 2x2x2
+ * blocks up to a single root block. Independent of the TF: build once per
+ * volume. The volume must outlive the pyramid. leaf_size 0 means 4. */
+EC_API ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol,
+                                  int32_t leaf_size, ec_pyramid **out);
+EC_API void ec_pyramid_destroy(ec_pyramid *pyr);
+
+/* -------------------------------------------------- transfer function */
+
+typedef struct ec_tf ec_tf;
+
+/* Table of m >= 2 RGBA entries (rgba[4*i+c], premultiplied is not assumed:
+ * colour and opacity as in SPEC section 2) over [lo, hi], lo < hi. Opacity
+ * is per reference length l_ref (mm); l_ref <= 0 means the volume's smallest
+ * spacing. Colour must be finite and >= 0, opacity in [0, 1]. The table is
+ * copied. */
+EC_API ec_status ec_tf_create(ec_ctx *ctx, const float *rgba, int32_t m,
+                              float lo, float hi, float l_ref, ec_tf **out);
+
+/* Table of m entries (m <= 0: 4096) from n >= 2 nodes, nodes[5*i + 0..4] =
+ * value r g b a with strictly ascending values: each entry is the
+ * piecewise-linear node function at its scalar, lo/hi the first/last node
+ * value. */
+EC_API ec_status ec_tf_create_from_nodes(ec_ctx *ctx, const float *nodes,
+                                         int32_t n, int32_t m, float l_ref,
+                                         ec_tf **out);
+EC_API void ec_tf_destroy(ec_tf *tf);
+
+/* --------------------------------------------------------------- render */
+
+typedef struct ec_render ec_render;
+
+/* Rendering methods. All produce the same image (bit for bit) except
+ * EC_PROGRESSIVE_PAPER, which follows the published rule and may differ. */
+enum {
+    EC_BRUTE = 0,              /* every sample inside the domain */
+    EC_BLOCK = 1,              /* hierarchical transparent-block skipping */
+    EC_IDEAL = 2,              /* start at the known first non-empty sample
+                                  (found by an untimed brute pre-pass) */
+    EC_PROGRESSIVE_PAPER = 3,  /* Ra, Kim & Kwon 2005, eq. (1)-(5) */
+    EC_PROGRESSIVE = 4         /* progressive, provably lossless (default) */
+};
+
+/* Output buffers, a bit each (ec_render_desc.outputs). */
+enum {
+    EC_OUT_RGBA = 1u << 0,   /* 4 floats a pixel, premultiplied */
+    EC_OUT_DEPTH = 1u << 1,  /* Z: t of the first non-empty sample, +inf */
+    EC_OUT_SKIP = 1u << 2    /* S: t of the first evaluated sample, +inf */
+};
+
+#define EC_METHOD_BIT(m) (1u << (m))
+#define EC_MAX_LEVELS 16
+#define EC_NS_MAX 1024
+
+typedef struct ec_render_desc {
+    size_t struct_size;  /* sizeof(ec_render_desc) */
+    int32_t width;       /* >= 1 */
+    int32_t height;      /* >= 1 */
+    uint32_t outputs;    /* EC_OUT_* mask; 0 means EC_OUT_RGBA */
+    uint32_t methods;    /* EC_METHOD_BIT mask of methods this renderer
+                            will run; 0 means all. Buffers a method needs
+                            are allocated only when it is in the mask. */
+    int32_t n_threads;   /* 0 or 1: the calling thread only */
+} ec_render_desc;
+
+EC_API void ec_render_desc_init(ec_render_desc *desc);
+
+/* Camera (SPEC section 3), world mm. forward and up must be finite,
+ * non-zero and not parallel; fov_deg in (0, 180). */
+typedef struct ec_camera {
+    float eye[3];
+    float forward[3];
+    float up[3];
+    float fov_deg;
+} ec_camera;
+
+/* Per-frame settings. */
+typedef struct ec_settings {
+    size_t struct_size;  /* sizeof(ec_settings) */
+    int32_t method;      /* EC_BRUTE .. EC_PROGRESSIVE; default progressive */
+    int32_t ns;          /* initial interval, power of two 1..EC_NS_MAX;
+                            default 4; ignored by non-progressive methods */
+    float step;          /* dt (mm); 0: half the smallest spacing */
+    float ert_eps;       /* early ray termination at A >= 1 - eps, [0, 1);
+                            default 1/256 */
+    float t_max;         /* sampling stops past t_max (mm); 0: no limit */
+    int32_t shade;       /* 1: headlight shading (SPEC section 4); 0: off */
+    float ka, kd, ks, shininess, k1, k2;  /* defaults 0.2 0.8 0.2 20 0 0 */
+} ec_settings;
+
+EC_API void ec_settings_init(ec_settings *s);
+
+/* Statistics of one level. samples counts trilinear evaluations; skipped
+ * counts lattice samples between each ray's domain entry and its end that
+ * were never evaluated. ms is wall time. */
+typedef struct ec_level_stats {
+    int32_t level;
+    int32_t interval;
+    uint64_t rays;
+    uint64_t samples;
+    uint64_t skipped;
+    double ms;
+} ec_level_stats;
+
+typedef struct ec_frame_stats {
+    size_t struct_size;   /* sizeof(ec_frame_stats), set by the caller */
+    int32_t n_levels;
+    uint64_t rays, samples, skipped;
+    double ms;            /* render time, without ideal's pre-pass */
+    double prepass_ms;    /* EC_IDEAL's untimed brute pre-pass, else 0 */
+    ec_level_stats levels[EC_MAX_LEVELS];
+} ec_frame_stats;
+
+/* What the level callback sees. Buffers are the renderer's own, valid only
+ * during the call, NULL for outputs not requested. Pixels not cast yet show
+ * the cast pixel at (x - x % interval, y - y % interval). */
+typedef struct ec_level_info {
+    size_t struct_size;
+    int32_t level;        /* 0 .. n_levels-1 */
+    int32_t n_levels;
+    int32_t interval;     /* lattice interval of this level (last: 1) */
+    int32_t width, height;
+    const float *rgba;    /* width*height*4 */
+    const float *depth;   /* width*height */
+    const float *skip;    /* width*height */
+    ec_level_stats stats;
+} ec_level_info;
+
+/* Called after each level on the thread that called ec_render_run,
+ * serialized. Return 0 to go on, non-zero to stop (EC_ECANCELLED). */
+typedef int32_t (*ec_level_fn)(void *user, const ec_level_info *info);
+
+/* Creates a renderer for a pyramid (which must outlive it) and an image
+ * size. Allocates every per-image buffer and classification bit array here,
+ * and starts desc->n_threads - 1 worker threads that live until destroy. */
+EC_API ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
+                                  const ec_render_desc *desc,
+                                  ec_render **out);
+EC_API void ec_render_destroy(ec_render *r);
+
+/* Sets the transfer function (copied: tf may be destroyed afterwards).
+ * Allocates the table copy; the block and cell classification is redone
+ * lazily at the next frame, in time linear in the number of blocks plus
+ * the voxels of blocks that straddle the TF's zero set. */
+EC_API ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf);
+
+/* Renders one frame. settings may be NULL (defaults), fn may be NULL,
+ * stats may be NULL. Allocates nothing. Returns EC_ECANCELLED if fn asked
+ * to stop; the buffers then hold the levels done so far. */
+EC_API ec_status ec_render_run(ec_render *r, const ec_camera *cam,
+                               const ec_settings *settings, ec_level_fn fn,
+                               void *user, ec_frame_stats *stats);
+
+/* The renderer's output buffer for one EC_OUT_* bit (row-major, y = 0 the
+ * top row), or NULL if not requested. Valid until the next run or destroy. */
+EC_API const float *ec_render_output(const ec_render *r, uint32_t which);
+
+/* Message of the last failed call on this renderer ("" if none). */
+EC_API const char *ec_render_last_error(const ec_render *r);
+
+/* Name of a method ("brute", "block", "ideal", "progressive_paper",
+ * "progressive") or NULL; and the reverse (EC_EINVAL if unknown). */
+EC_API const char *ec_method_name(int32_t method);
+EC_API ec_status ec_method_from_name(const char *name, int32_t *method);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ENDOCAST_H */

@@ -1,0 +1,179 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Internal declarations shared by the core modules (and by the tests and
+ * benchmarks, which link the static library). Non-static internal symbols
+ * use the ec__ prefix; the shared object exports only ec_*.
+ */
+#ifndef EC_INTERNAL_H
+#define EC_INTERNAL_H
+
+#include "endocast.h"
+#include "ec_deps.h"
+
+#define EC_MSG_SIZE 256
+
+/* ---------------------------------------------------------------- ctx */
+
+struct ec_ctx {
+    ec_allocator alloc;
+    ec_error_fn error_fn;
+    void *error_user;
+    uint64_t max_volume_bytes;
+    int32_t max_dim;
+    char msg[EC_MSG_SIZE];
+};
+
+void *ec__alloc(const ec_ctx *ctx, size_t size);
+void *ec__calloc(const ec_ctx *ctx, size_t n, size_t size);
+void ec__free(const ec_ctx *ctx, void *p);
+/* Checked size_t multiply: 0 on overflow, else 1 and *out = a*b. */
+int ec__mul_ok(size_t a, size_t b, size_t *out);
+
+/* Records msg (printf-style) in buf and calls the ctx hook; returns s. */
+ec_status ec__fail(const ec_ctx *ctx, char *buf, ec_status s, const char *fmt,
+                   ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+#define EC_CTX_FAIL(ctx, s, ...) ec__fail((ctx), (ctx)->msg, (s), __VA_ARGS__)
+
+/* ------------------------------------------------------------- volume */
+
+struct ec_volume {
+    ec_ctx *ctx;
+    int32_t n[3];
+    int32_t type;
+    size_t elem;             /* bytes a voxel */
+    float s[3];              /* spacing */
+    float o[3];              /* origin */
+    const unsigned char *data;
+    size_t row, slice;       /* byte strides */
+    void *owned;             /* copy, or NULL when borrowed */
+    float vmin, vmax;        /* value range of all voxels */
+};
+
+/* Voxel value as float (exact for u8/u16/i16/f32). */
+static inline float ec__voxel(const ec_volume *v, int32_t i, int32_t j,
+                              int32_t k)
+{
+    const unsigned char *p = v->data + (size_t)i * v->elem +
+                             (size_t)j * v->row + (size_t)k * v->slice;
+    switch (v->type) {
+    case EC_U8: return (float)*p;
+    case EC_U16: { uint16_t x; ec_memcpy(&x, p, 2); return (float)x; }
+    case EC_I16: { int16_t x; ec_memcpy(&x, p, 2); return (float)x; }
+    default: { float x; ec_memcpy(&x, p, 4); return x; }
+    }
+}
+
+/* SPEC 1 trilinear interpolation at voxel coordinate u, which must lie in
+ * the domain [0, n-1]^3. Lerp is a + f*(b - a); x, then y, then z. */
+float ec__trilinear(const ec_volume *v, const float u[3]);
+
+/* ------------------------------------------------------------ pyramid */
+
+#define EC_PYR_MAX_LEVELS 24
+
+struct ec_pyramid {
+    ec_ctx *ctx;
+    const ec_volume *vol;
+    int32_t leaf;                 /* leaf block edge, cells */
+    int32_t nc[3];                /* cells per axis: n-1 */
+    int32_t n_levels;             /* level 0 = leaves .. last = root */
+    int32_t nb[EC_PYR_MAX_LEVELS][3]; /* blocks per axis per level */
+    size_t off[EC_PYR_MAX_LEVELS];    /* first block of each level */
+    size_t n_blocks;              /* all levels */
+    float *mm;                    /* min, max per block (2 floats) */
+};
+
+/* ----------------------------------------------------------------- tf */
+
+struct ec_tf {
+    ec_ctx *ctx;
+    int32_t m;
+    float lo, hi, l_ref;
+    float *rgba;                  /* m*4, uncorrected */
+};
+
+/* Opacity-corrected table (SPEC 2) for step dt and reference length l_ref:
+ * 1 - (1-a)^(dt/l_ref) in double, stored as float; results below FLT_MIN
+ * are stored as 0 so that classification and sampling agree whatever the
+ * denormal mode. out holds m*4 floats. */
+void ec__tf_correct(const float *rgba, int32_t m, double dt, double l_ref,
+                    float *out);
+
+/* The mapping parameters used by every method: x = (v - lo) * scale,
+ * scale = (float)((m-1) / (hi-lo)) computed in double. */
+typedef struct ec__tfmap {
+    const float *table;           /* corrected, m*4 */
+    int32_t m;
+    float lo, scale, xmax;        /* xmax = m-1 */
+} ec__tfmap;
+
+static inline float ec__tf_x(const ec__tfmap *t, float v)
+{
+    float x = (v - t->lo) * t->scale;
+    if (!(x > 0.0f)) x = 0.0f;    /* also maps -0 to 0 */
+    if (x > t->xmax) x = t->xmax;
+    return x;
+}
+
+static inline int32_t ec__tf_index(const ec__tfmap *t, float x)
+{
+    int32_t mi = (int32_t)x;      /* x >= 0: truncation is floor */
+    if (mi > t->m - 2) mi = t->m - 2;
+    return mi;
+}
+
+/* Interpolated corrected RGBA of scalar v (SPEC 2). */
+static inline void ec__tf_eval(const ec__tfmap *t, float v, float out[4])
+{
+    float x = ec__tf_x(t, v);
+    int32_t mi = ec__tf_index(t, x);
+    float w = x - (float)mi, w1 = 1.0f - w;
+    const float *e0 = t->table + 4 * (size_t)mi, *e1 = e0 + 4;
+    out[0] = w1 * e0[0] + w * e1[0];
+    out[1] = w1 * e0[1] + w * e1[1];
+    out[2] = w1 * e0[2] + w * e1[2];
+    out[3] = w1 * e0[3] + w * e1[3];
+}
+
+/* ------------------------------------------------------------- camera */
+
+typedef struct ec__camera {
+    float e[3], f[3], r[3], u[3];  /* eye, forward, right, true up */
+    float t, a;                    /* tan(fov/2), W/H */
+    int32_t w, h;
+} ec__camera;
+
+/* Validates and sets up the camera basis (SPEC 3). msg gets the reason. */
+ec_status ec__camera_setup(ec__camera *c, const ec_camera *cam, int32_t w,
+                           int32_t h, const char **why);
+/* Unit ray direction of pixel (x, y). */
+void ec__camera_dir(const ec__camera *c, int32_t x, int32_t y, float d[3]);
+
+/* ---------------------------------------------------------- shading */
+
+typedef struct ec__shade {
+    int32_t on;
+    float ka, kd, ks, shininess, k1, k2;
+} ec__shade;
+
+/* SPEC 4: shaded colour of a sample with TF colour rgb at voxel coordinate
+ * u (in the domain), ray direction d (world), distance t. */
+void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
+                      const float d[3], float t, const float rgb[3],
+                      float out[3]);
+
+/* SPEC 5: one front-to-back compositing step (premultiplied). */
+static inline void ec__composite(float acc[4], float alpha, const float rgb[3])
+{
+    float w = (1.0f - acc[3]) * alpha;
+    acc[0] += w * rgb[0];
+    acc[1] += w * rgb[1];
+    acc[2] += w * rgb[2];
+    acc[3] += w;
+}
+
+#endif /* EC_INTERNAL_H */
