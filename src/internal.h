@@ -67,6 +67,65 @@ static inline float ec__voxel(const ec_volume *v, int32_t i, int32_t j,
     }
 }
 
+/* Cell index along one axis of a domain coordinate (u >= 0). */
+static inline int32_t ec__cell(float u, int32_t n)
+{
+    int32_t i = (int32_t)u;       /* u >= 0: truncation is floor */
+    return i > n - 2 ? n - 2 : i;
+}
+
+#define EC__LERP(a, b, f) ((a) + (f) * ((b) - (a)))
+
+/* The 8 corners of cell (i, j, k) as floats: c[x + 2y + 4z]. */
+static inline void ec__corners(const ec_volume *v, int32_t i, int32_t j,
+                               int32_t k, float c[8])
+{
+    const unsigned char *p = v->data + (size_t)i * v->elem +
+                             (size_t)j * v->row + (size_t)k * v->slice;
+    size_t dx = v->elem, dy = v->row, dz = v->slice;
+    size_t off[8];
+    int q;
+    off[0] = 0; off[1] = dx; off[2] = dy; off[3] = dx + dy;
+    off[4] = dz; off[5] = dz + dx; off[6] = dz + dy; off[7] = dz + dx + dy;
+    switch (v->type) {
+    case EC_U8:
+        for (q = 0; q < 8; q++) c[q] = (float)p[off[q]];
+        break;
+    case EC_U16:
+        for (q = 0; q < 8; q++) {
+            uint16_t x; ec_memcpy(&x, p + off[q], 2); c[q] = (float)x;
+        }
+        break;
+    case EC_I16:
+        for (q = 0; q < 8; q++) {
+            int16_t x; ec_memcpy(&x, p + off[q], 2); c[q] = (float)x;
+        }
+        break;
+    default:
+        for (q = 0; q < 8; q++) ec_memcpy(&c[q], p + off[q], 4);
+        break;
+    }
+}
+
+/* SPEC 1 trilinear interpolation at a domain point (each 0 <= u <= n-1):
+ * a + f*(b - a), x, then y, then z. The one definition every method uses. */
+static inline float ec__sample(const ec_volume *v, float ux, float uy, float uz)
+{
+    int32_t i = ec__cell(ux, v->n[0]);
+    int32_t j = ec__cell(uy, v->n[1]);
+    int32_t k = ec__cell(uz, v->n[2]);
+    float fx = ux - (float)i, fy = uy - (float)j, fz = uz - (float)k;
+    float c[8], x00, x10, x01, x11, y0, y1;
+    ec__corners(v, i, j, k, c);
+    x00 = EC__LERP(c[0], c[1], fx);
+    x10 = EC__LERP(c[2], c[3], fx);
+    x01 = EC__LERP(c[4], c[5], fx);
+    x11 = EC__LERP(c[6], c[7], fx);
+    y0 = EC__LERP(x00, x10, fy);
+    y1 = EC__LERP(x01, x11, fy);
+    return EC__LERP(y0, y1, fz);
+}
+
 /* SPEC 1 trilinear interpolation at voxel coordinate u, which must lie in
  * the domain [0, n-1]^3. Lerp is a + f*(b - a); x, then y, then z. */
 float ec__trilinear(const ec_volume *v, const float u[3]);

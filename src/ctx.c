@@ -1,0 +1,170 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Context, allocator, status strings and version.
+ *
+ * The ctx owns nothing but its settings and the message of the last failed
+ * setup call. All library memory goes through ec__alloc/ec__free with the
+ * ctx allocator; the default allocator is libc (posix_memalign for the
+ * alignment the renderer asks for).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+uint32_t ec_version_number(void) { return EC_VERSION_NUMBER; }
+
+const char *ec_version_string(void) { return "0.1.0"; }
+
+const char *ec_status_str(ec_status s)
+{
+    switch (s) {
+    case EC_OK: return "ok";
+    case EC_EINVAL: return "invalid argument";
+    case EC_ENOMEM: return "out of memory";
+    case EC_EOVERFLOW: return "size overflow or limit exceeded";
+    case EC_EBADSTATE: return "object in a bad state";
+    case EC_ECANCELLED: return "cancelled by the level callback";
+    case EC_ENONFINITE: return "non-finite number";
+    case EC_EUNSUPPORTED: return "not supported by this build";
+    case EC_EIO: return "input/output error";
+    case EC_EFORMAT: return "malformed file";
+    case EC_ENOTF: return "no transfer function set";
+    case EC_ETHREAD: return "could not create worker threads";
+    default: return "unknown status";
+    }
+}
+
+static const char *const method_names[] = {
+    "brute", "block", "ideal", "progressive_paper", "progressive"
+};
+
+const char *ec_method_name(int32_t method)
+{
+    if (method < 0 || method > EC_PROGRESSIVE) return NULL;
+    return method_names[method];
+}
+
+ec_status ec_method_from_name(const char *name, int32_t *method)
+{
+    int32_t i;
+    if (!name || !method) return EC_EINVAL;
+    for (i = 0; i <= EC_PROGRESSIVE; i++) {
+        if (strcmp(name, method_names[i]) == 0) {
+            *method = i;
+            return EC_OK;
+        }
+    }
+    return EC_EINVAL;
+}
+
+/* ------------------------------------------------------------ memory */
+
+#define EC_ALIGN 64
+
+static void *libc_alloc(void *user, size_t size, size_t align)
+{
+    void *p = NULL;
+    (void)user;
+    if (align < sizeof(void *)) align = sizeof(void *);
+    if (posix_memalign(&p, align, size ? size : 1) != 0) return NULL;
+    return p;
+}
+
+static void libc_free(void *user, void *p)
+{
+    (void)user;
+    free(p);
+}
+
+int ec__mul_ok(size_t a, size_t b, size_t *out)
+{
+    if (a != 0 && b > SIZE_MAX / a) return 0;
+    *out = a * b;
+    return 1;
+}
+
+void *ec__alloc(const ec_ctx *ctx, size_t size)
+{
+    return ctx->alloc.alloc(ctx->alloc.user, size ? size : 1, EC_ALIGN);
+}
+
+void *ec__calloc(const ec_ctx *ctx, size_t n, size_t size)
+{
+    size_t bytes;
+    void *p;
+    if (!ec__mul_ok(n, size, &bytes)) return NULL;
+    p = ec__alloc(ctx, bytes);
+    if (p) ec_memset(p, 0, bytes);
+    return p;
+}
+
+void ec__free(const ec_ctx *ctx, void *p)
+{
+    if (p) ctx->alloc.free(ctx->alloc.user, p);
+}
+
+ec_status ec__fail(const ec_ctx *ctx, char *buf, ec_status s, const char *fmt,
+                   ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    ec_vsnprintf(buf, EC_MSG_SIZE, fmt, ap);
+    va_end(ap);
+    if (ctx && ctx->error_fn) ctx->error_fn(ctx->error_user, s, buf);
+    return s;
+}
+
+/* --------------------------------------------------------------- ctx */
+
+void ec_ctx_desc_init(ec_ctx_desc *desc)
+{
+    if (!desc) return;
+    ec_memset(desc, 0, sizeof *desc);
+    desc->struct_size = sizeof *desc;
+}
+
+ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out)
+{
+    ec_ctx_desc d;
+    ec_allocator a;
+    ec_ctx *ctx;
+    if (!out) return EC_EINVAL;
+    *out = NULL;
+    ec_ctx_desc_init(&d);
+    if (desc) {
+        size_t n = desc->struct_size;
+        if (n < sizeof(size_t)) return EC_EINVAL;
+        if (n > sizeof d) n = sizeof d;
+        ec_memcpy(&d, desc, n);
+        d.struct_size = sizeof d;
+    }
+    if ((d.allocator.alloc == NULL) != (d.allocator.free == NULL))
+        return EC_EINVAL;
+    if (d.max_dim < 0) return EC_EINVAL;
+    a = d.allocator;
+    if (!a.alloc) {
+        a.alloc = libc_alloc;
+        a.free = libc_free;
+        a.user = NULL;
+    }
+    ctx = (ec_ctx *)a.alloc(a.user, sizeof *ctx, EC_ALIGN);
+    if (!ctx) return EC_ENOMEM;
+    ec_memset(ctx, 0, sizeof *ctx);
+    ctx->alloc = a;
+    ctx->error_fn = d.error_fn;
+    ctx->error_user = d.error_user;
+    ctx->max_volume_bytes = d.max_volume_bytes;
+    ctx->max_dim = d.max_dim ? d.max_dim : 32768;
+    *out = ctx;
+    return EC_OK;
+}
+
+void ec_ctx_destroy(ec_ctx *ctx)
+{
+    if (!ctx) return;
+    ctx->alloc.free(ctx->alloc.user, ctx);
+}
+
+const char *ec_ctx_last_error(const ec_ctx *ctx)
+{
+    return ctx ? ctx->msg : "";
+}

@@ -1,0 +1,416 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The sampling loop: the one place where samples are placed, interpolated,
+ * classified, shaded and composited, for every method. Methods differ only
+ * in where a ray starts and which samples it is allowed to jump over; a
+ * jump is taken only over samples proven empty, so every method composites
+ * the same non-empty samples in the same order with the same arithmetic.
+ *
+ * Sample k sits at t_k = (float)k * dt and voxel coordinate
+ * u = ue + t_k * ud (ue = (eye - origin) / spacing, ud = d / spacing, both
+ * rounded to float once per ray). Along a ray every coordinate is a
+ * monotone function of k, so "inside the domain", "inside a box of cells"
+ * and "t_k >= L" each hold on an interval of k. Jumps use that: a float
+ * estimate of the box exit is checked by evaluating the cell of the last
+ * skipped sample, and corrected by bisection if it is outside the box.
+ */
+#include "render_internal.h"
+
+/* ------------------------------------------------------------ shading */
+
+void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
+                      const float d[3], float t, const float rgb[3],
+                      float out[3])
+{
+    float g[3], gg, c, f;
+    int a;
+    if (!sh->on) {
+        out[0] = rgb[0];
+        out[1] = rgb[1];
+        out[2] = rgb[2];
+        return;
+    }
+    for (a = 0; a < 3; a++) {
+        float p[3], q[3], hi = (float)(v->n[a] - 1);
+        p[0] = q[0] = u[0];
+        p[1] = q[1] = u[1];
+        p[2] = q[2] = u[2];
+        p[a] = u[a] + 1.0f;
+        q[a] = u[a] - 1.0f;
+        if (p[a] > hi) p[a] = hi;
+        if (q[a] < 0.0f) q[a] = 0.0f;
+        g[a] = (ec__sample(v, p[0], p[1], p[2]) -
+                ec__sample(v, q[0], q[1], q[2])) / (2.0f * v->s[a]);
+    }
+    gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+    if (gg > 0.0f) {
+        float gl = ec_sqrtf(gg);
+        c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
+        f = sh->ka + sh->kd * c;
+        {
+            float spec = sh->ks * ec_powf(c, sh->shininess);
+            for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
+        }
+    } else {
+        f = sh->ka + sh->kd;
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
+    }
+    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+        float att = 1.0f / (1.0f + sh->k1 * t + sh->k2 * t * t);
+        for (a = 0; a < 3; a++) out[a] *= att;
+    }
+}
+
+/* -------------------------------------------------------------- rays */
+
+float ec__sample_t(const ec__frame *fr, int32_t k) { return (float)k * fr->dt; }
+
+static inline float coord(const ec__ray *r, int a, float t)
+{
+    return r->ue[a] + t * r->ud[a];
+}
+
+/* Axis condition at sample k: kind 0 is u >= 0, kind 1 is u <= n-1. */
+static int axis_ok(const ec__frame *fr, const ec__ray *r, int a, int kind,
+                   int32_t k)
+{
+    float u = coord(r, a, ec__sample_t(fr, k));
+    return kind ? u <= (float)(fr->n[a] - 1) : u >= 0.0f;
+}
+
+/* First k in [lo, hi] where the monotone predicate p(k) (axis a, kind,
+ * wanted value want) becomes true; hi + 1 if never. guess speeds it up. */
+static int32_t first_true(const ec__frame *fr, const ec__ray *r, int a,
+                          int kind, int want, int32_t lo, int32_t hi,
+                          double guess)
+{
+    int32_t g, good, bad, step;
+#define P(k) (axis_ok(fr, r, a, kind, (k)) == want)
+    if (lo > hi) return hi + 1;
+    if (!(guess >= (double)lo)) g = lo;       /* also NaN */
+    else if (guess > (double)hi) g = hi;
+    else g = (int32_t)guess;
+    if (P(g)) {
+        good = g;
+        step = 1;
+        for (;;) {
+            int32_t c = good - step;
+            if (c <= lo) {
+                if (P(lo)) return lo;
+                bad = lo;
+                break;
+            }
+            if (!P(c)) { bad = c; break; }
+            good = c;
+            step *= 2;
+        }
+    } else {
+        bad = g;
+        step = 1;
+        for (;;) {
+            int32_t c = bad + step;
+            if (c >= hi) {
+                if (!P(hi)) return hi + 1;
+                good = hi;
+                break;
+            }
+            if (P(c)) { good = c; break; }
+            bad = c;
+            step *= 2;
+        }
+    }
+    while (good - bad > 1) {
+        int32_t mid = bad + (good - bad) / 2;
+        if (P(mid)) good = mid;
+        else bad = mid;
+    }
+    return good;
+#undef P
+}
+
+void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
+{
+    const ec_volume *v = fr->vol;
+    int32_t kin = 0, kout = fr->k_tmax + 1;
+    int a;
+    ec__camera_dir(&fr->cam, x, y, ray->d);
+    for (a = 0; a < 3; a++) {
+        ray->ue[a] = (fr->cam.e[a] - v->o[a]) / v->s[a];
+        ray->ud[a] = ray->d[a] / v->s[a];
+    }
+    for (a = 0; a < 3 && kin < kout; a++) {
+        double ue = ray->ue[a], ud = ray->ud[a], dt = fr->dt;
+        double top = (double)(fr->n[a] - 1);
+        int32_t lo, hi;
+        if (ud == 0.0) {
+            if (!(ue >= 0.0 && ue <= top)) kin = kout;
+            continue;
+        }
+        if (ud > 0.0) {
+            /* u >= 0 becomes true, then u <= n-1 becomes false */
+            lo = first_true(fr, ray, a, 0, 1, 0, fr->k_max, (0.0 - ue) / ud / dt);
+            hi = first_true(fr, ray, a, 1, 0, 0, fr->k_max, (top - ue) / ud / dt);
+        } else {
+            lo = first_true(fr, ray, a, 1, 1, 0, fr->k_max, (top - ue) / ud / dt);
+            hi = first_true(fr, ray, a, 0, 0, 0, fr->k_max, (0.0 - ue) / ud / dt);
+        }
+        if (lo > kin) kin = lo;
+        if (hi < kout) kout = hi;
+    }
+    if (kin >= kout) kin = kout = 0;
+    ray->k_in = kin;
+    ray->k_out = kout;
+}
+
+int32_t ec__first_k_at_or_after(const ec__frame *fr, double t)
+{
+    double g;
+    int32_t k;
+    if (!(t > 0.0)) return 0;
+    g = t / (double)fr->dt;
+    if (g > (double)fr->k_max) return fr->k_max + 1;
+    k = (int32_t)g;
+    while (k > 0 && (double)ec__sample_t(fr, k - 1) >= t) k--;
+    while (k <= fr->k_max && (double)ec__sample_t(fr, k) < t) k++;
+    return k;
+}
+
+/* ------------------------------------------------------------- jumps */
+
+static inline int in_box(const ec__frame *fr, const ec__ray *r, int32_t k,
+                         const int32_t b0[3], const int32_t b1[3])
+{
+    float t = ec__sample_t(fr, k);
+    int a;
+    for (a = 0; a < 3; a++) {
+        int32_t c = ec__cell(coord(r, a, t), fr->n[a]);
+        if (c < b0[a] || c > b1[a]) return 0;
+    }
+    return 1;
+}
+
+/* Sample k (in the domain) lies in the box of cells [b0, b1]; returns the
+ * first sample after it that may lie outside the box: every sample in
+ * between has been checked to lie inside (by monotonicity, checking the
+ * last one suffices). */
+static int32_t jump_box(const ec__frame *fr, const ec__ray *r, int32_t k,
+                        const int32_t b0[3], const int32_t b1[3])
+{
+    double te = 1e300;
+    int32_t kc, lo, hi;
+    int a;
+    for (a = 0; a < 3; a++) {
+        double ud = r->ud[a], tt;
+        if (ud > 0.0) tt = ((double)b1[a] + 1.0 - r->ue[a]) / ud;
+        else if (ud < 0.0) tt = ((double)b0[a] - r->ue[a]) / ud;
+        else continue;
+        if (tt < te) te = tt;
+    }
+    te /= (double)fr->dt;
+    if (!(te < (double)r->k_out)) kc = r->k_out;
+    else if (te < (double)k) kc = k + 1;
+    else kc = (int32_t)te + 1;
+    if (kc <= k) kc = k + 1;
+    if (kc - 1 <= k || in_box(fr, r, kc - 1, b0, b1)) return kc;
+    lo = k;          /* inside */
+    hi = kc - 1;     /* outside */
+    while (hi - lo > 1) {
+        int32_t mid = lo + (hi - lo) / 2;
+        if (in_box(fr, r, mid, b0, b1)) lo = mid;
+        else hi = mid;
+    }
+    return lo + 1;
+}
+
+static inline size_t blk_index(const ec_pyramid *p, int l, int32_t i, int32_t j,
+                               int32_t k)
+{
+    return p->off[l] + (size_t)i +
+           (size_t)p->nb[l][0] * ((size_t)j + (size_t)p->nb[l][1] * k);
+}
+
+/* Cell c lies in a transparent leaf block: jump past the largest
+ * transparent block of the pyramid that contains it. */
+static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
+                           const int32_t c[3])
+{
+    const ec_pyramid *p = fr->pyr;
+    const uint8_t *bt = fr->cls->blk_t;
+    int32_t b[3], b0[3], b1[3];
+    int l = 0, a;
+    for (a = 0; a < 3; a++) b[a] = c[a] / p->leaf;
+    while (l + 1 < p->n_levels &&
+           bt[blk_index(p, l + 1, b[0] >> (l + 1), b[1] >> (l + 1),
+                        b[2] >> (l + 1))])
+        l++;
+    for (a = 0; a < 3; a++) {
+        int32_t q = b[a] >> l;
+        int64_t lo = ((int64_t)q << l) * p->leaf;
+        int64_t hi = (((int64_t)q + 1) << l) * p->leaf - 1;
+        if (hi > fr->nc[a] - 1) hi = fr->nc[a] - 1;
+        b0[a] = (int32_t)lo;
+        b1[a] = (int32_t)hi;
+    }
+    return jump_box(fr, r, k, b0, b1);
+}
+
+/* -------------------------------------------------------------- march */
+
+void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
+               unsigned flags, ec__ray_out *o)
+{
+    const ec_volume *v = fr->vol;
+    const ec_pyramid *p = fr->pyr;
+    const int32_t B = fr->leaf;
+    const int32_t *nc = fr->nc, *nb = p->nb[0];
+    const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
+    const uint64_t *ct = fr->cls ? fr->cls->cell_t : NULL;
+    const unsigned skip = flags & (EC__M_BLOCKS | EC__M_CELLS);
+    const float a_stop = fr->a_stop;
+    int32_t k = k_start > r->k_in ? k_start : r->k_in;
+    const int32_t k_out = r->k_out;
+    float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    uint32_t samples = 0;
+
+    o->z = INFINITY;
+    o->s = INFINITY;
+    o->k_first = -1;
+    o->k_dblock = -1;
+    o->k_stop = k_out;
+    while (k < k_out) {
+        float t = ec__sample_t(fr, k);
+        float u[3], val, c4[4], rgb[3];
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
+        if (skip) {
+            int32_t c[3];
+            int leaf_clear;
+            c[0] = ec__cell(u[0], fr->n[0]);
+            c[1] = ec__cell(u[1], fr->n[1]);
+            c[2] = ec__cell(u[2], fr->n[2]);
+            if ((flags & EC__M_CELLS) &&
+                !ec__bit(ct, (size_t)c[0] + (size_t)nc[0] *
+                                 ((size_t)c[1] + (size_t)nc[1] * c[2]))) {
+                /* opaque cell: its leaf block is opaque too */
+                if ((flags & EC__M_DBLOCK) && o->k_dblock < 0) o->k_dblock = k;
+            } else {
+                leaf_clear = bt[(size_t)(c[0] / B) + (size_t)nb[0] *
+                                ((size_t)(c[1] / B) + (size_t)nb[1] *
+                                 (size_t)(c[2] / B))];
+                if (leaf_clear && (flags & EC__M_BLOCKS)) {
+                    k = jump_blocks(fr, r, k, c);
+                    continue;
+                }
+                if (flags & EC__M_CELLS) {
+                    /* transparent cell inside an opaque leaf */
+                    k = jump_box(fr, r, k, c, c);
+                    continue;
+                }
+                if ((flags & EC__M_DBLOCK) && o->k_dblock < 0) o->k_dblock = k;
+            }
+        }
+        if (o->s == INFINITY) o->s = t;
+        samples++;
+        val = ec__sample(v, u[0], u[1], u[2]);
+        ec__tf_eval(&fr->tf, val, c4);
+        if (c4[3] == 0.0f) {
+            k++;
+            continue;
+        }
+        if (o->k_first < 0) {
+            o->k_first = k;
+            o->z = t;
+            if (flags & EC__M_FIRST) {
+                o->k_stop = k;
+                break;
+            }
+        }
+        ec__shade_sample(v, &fr->shade, u, r->d, t, c4, rgb);
+        ec__composite(acc, c4[3], rgb);
+        if (acc[3] >= a_stop) {
+            o->k_stop = k + 1;
+            break;
+        }
+        k++;
+    }
+    o->rgba[0] = acc[0];
+    o->rgba[1] = acc[1];
+    o->rgba[2] = acc[2];
+    o->rgba[3] = acc[3];
+    o->samples = samples;
+}
+
+/* ---------------------------------------------------------- corridors */
+
+/* Walks the ray through a padded grid of cubes of edge `size` (in cells),
+ * cube q covering u in [q*size, (q+1)*size], q in [-1, dims], from t0 up
+ * to cap; returns the t at which it first enters a cube whose flag is 0,
+ * or cap if none before cap (cubes outside the padded grid count as 1). */
+static double dda(const ec__ray *r, double t0, double cap, double size,
+                  const int32_t dims[3], const uint8_t *bytes,
+                  const uint64_t *bits)
+{
+    double tin = t0, tout = cap, t;
+    int32_t q[3], pd[3];
+    int a;
+    for (a = 0; a < 3; a++) {
+        double ue = r->ue[a], ud = r->ud[a];
+        double lo = -size, hi = ((double)dims[a] + 1.0) * size;
+        pd[a] = dims[a] + 2;
+        if (ud == 0.0) {
+            if (ue < lo || ue > hi) return cap;
+            continue;
+        }
+        {
+            double t1 = (lo - ue) / ud, t2 = (hi - ue) / ud;
+            if (t1 > t2) { double x = t1; t1 = t2; t2 = x; }
+            if (t1 > tin) tin = t1;
+            if (t2 < tout) tout = t2;
+        }
+    }
+    if (tin >= tout) return cap;
+    t = tin;
+    for (a = 0; a < 3; a++) {
+        double u = (double)r->ue[a] + t * (double)r->ud[a];
+        double f = floor(u / size);
+        if (f < -1.0) f = -1.0;
+        if (f > (double)dims[a]) f = (double)dims[a];
+        /* on the exit face, start in the cube the ray goes into */
+        if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
+        q[a] = (int32_t)f;
+    }
+    for (;;) {
+        size_t idx = (size_t)(q[0] + 1) + (size_t)pd[0] *
+                     ((size_t)(q[1] + 1) + (size_t)pd[1] * (size_t)(q[2] + 1));
+        int flag = bytes ? bytes[idx] : ec__bit(bits, idx);
+        double tn = 1e300;
+        int an = -1;
+        if (!flag) return t;
+        for (a = 0; a < 3; a++) {
+            double ud = r->ud[a], plane, ta;
+            if (ud > 0.0) plane = ((double)q[a] + 1.0) * size;
+            else if (ud < 0.0) plane = (double)q[a] * size;
+            else continue;
+            ta = (plane - (double)r->ue[a]) / ud;
+            if (ta < tn) { tn = ta; an = a; }
+        }
+        if (an < 0 || tn >= tout) return cap;
+        if (tn > t) t = tn;
+        q[an] += r->ud[an] > 0.0 ? 1 : -1;
+        if (q[an] < -1 || q[an] > dims[an]) return cap;
+    }
+}
+
+void ec__corridors(const ec__frame *fr, const ec__ray *r, double *dv,
+                   double *db)
+{
+    const ec__class *c = fr->cls;
+    double b = dda(r, 0.0, fr->t_cap_b, (double)fr->leaf, fr->pyr->nb[0],
+                   c->blk_n, NULL);
+    double w = b;
+    if (b < fr->t_cap_v)
+        w = dda(r, b, fr->t_cap_v, 1.0, fr->nc, NULL, c->cell_n);
+    *db = b;
+    *dv = w;
+}

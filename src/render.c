@@ -1,0 +1,711 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The renderer: per-image buffers, the TF state and its classification,
+ * frame validation, and the level loop of the progressive methods.
+ *
+ * Level structure (SPEC 7): level 0 casts the pixels on the lattice of
+ * interval Ns, each further level halves the interval and casts the pixels
+ * new to its lattice. A new pixel's neighbours are the pixels of the
+ * previous lattice nearest to it: left/right for a pixel on an even row,
+ * above/below for one on an even column, the four diagonals otherwise.
+ * Rays of one level read only rays of earlier levels, so a level can be
+ * split over threads in any way and give the same image and statistics.
+ *
+ * Start distances:
+ *   progressive        max over the neighbours of their corridor lengths
+ *                      (docs/ALGORITHM.md), then a walk over transparent
+ *                      cells and blocks, then sampling.
+ *   progressive_paper  min over the neighbours of the paper's eq. (4)
+ *                      depth d, from voxel-wise d_v and block-wise d_b.
+ */
+#include "render_internal.h"
+
+struct ec_render {
+    ec_ctx *ctx;
+    const ec_pyramid *pyr;
+    const ec_volume *vol;
+    int32_t w, h;
+    uint32_t outputs, methods;
+    int32_t n_threads;
+    float *rgba, *z, *s;
+    float *dv, *db;
+    int32_t *kfirst;
+    ec__class cls;
+    /* TF */
+    float *tf_raw, *tf_table, *tf_tmp;
+    int32_t tf_m;
+    float tf_lo, tf_hi, tf_lref;
+    double tf_dt;          /* step the table is corrected for; 0 none */
+    int class_valid;
+    ec__pool *pool;
+    ec__wstats *ws;
+    ec__frame fr;
+    int bad;
+    char msg[EC_MSG_SIZE];
+};
+
+#define R_FAIL(r, st, ...) ec__fail((r)->ctx, (r)->msg, (st), __VA_ARGS__)
+
+void ec_render_desc_init(ec_render_desc *d)
+{
+    if (!d) return;
+    ec_memset(d, 0, sizeof *d);
+    d->struct_size = sizeof *d;
+    d->width = 256;
+    d->height = 256;
+    d->outputs = EC_OUT_RGBA;
+}
+
+void ec_settings_init(ec_settings *s)
+{
+    if (!s) return;
+    ec_memset(s, 0, sizeof *s);
+    s->struct_size = sizeof *s;
+    s->method = EC_PROGRESSIVE;
+    s->ns = 4;
+    s->step = 0.0f;
+    s->ert_eps = 1.0f / 256.0f;
+    s->t_max = 0.0f;
+    s->shade = 1;
+    s->ka = 0.2f;
+    s->kd = 0.8f;
+    s->ks = 0.2f;
+    s->shininess = 20.0f;
+    s->k1 = 0.0f;
+    s->k2 = 0.0f;
+}
+
+static void free_buffers(ec_render *r)
+{
+    const ec_ctx *c = r->ctx;
+    ec__free(c, r->rgba);
+    ec__free(c, r->z);
+    ec__free(c, r->s);
+    ec__free(c, r->dv);
+    ec__free(c, r->db);
+    ec__free(c, r->kfirst);
+    ec__free(c, r->tf_raw);
+    ec__free(c, r->tf_table);
+    ec__free(c, r->tf_tmp);
+    ec__free(c, r->ws);
+    ec__class_free(c, &r->cls);
+}
+
+ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
+                           const ec_render_desc *desc, ec_render **out)
+{
+    ec_render_desc d;
+    ec_render *r;
+    size_t npix, n;
+    ec_status st;
+    int need_aux, need_cells;
+    if (out) *out = NULL;
+    if (!ctx) return EC_EINVAL;
+    if (!pyr || !desc || !out)
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "render: NULL argument");
+    if (desc->struct_size < sizeof(size_t))
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "render: struct_size not set");
+    ec_render_desc_init(&d);
+    n = desc->struct_size < sizeof d ? desc->struct_size : sizeof d;
+    ec_memcpy(&d, desc, n);
+    if (d.width < 1 || d.height < 1 || d.width > 65536 || d.height > 65536)
+        return EC_CTX_FAIL(ctx, EC_EINVAL,
+                           "render: image %dx%d, each side must be 1..65536",
+                           (int)d.width, (int)d.height);
+    if (d.outputs == 0) d.outputs = EC_OUT_RGBA;
+    if (d.outputs & ~(uint32_t)(EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP))
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown output bits 0x%x",
+                           (unsigned)d.outputs);
+    if (d.methods == 0) d.methods = 0x1fu;
+    if (d.methods & ~0x1fu)
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown method bits 0x%x",
+                           (unsigned)d.methods);
+    if (d.n_threads < 0 || d.n_threads > 256)
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "render: n_threads %d not in 0..256",
+                           (int)d.n_threads);
+    r = (ec_render *)ec__calloc(ctx, 1, sizeof *r);
+    if (!r) return EC_CTX_FAIL(ctx, EC_ENOMEM, "render: out of memory");
+    r->ctx = ctx;
+    r->pyr = pyr;
+    r->vol = pyr->vol;
+    r->w = d.width;
+    r->h = d.height;
+    r->outputs = d.outputs;
+    r->methods = d.methods;
+    r->n_threads = d.n_threads < 1 ? 1 : d.n_threads;
+    npix = (size_t)r->w * (size_t)r->h;
+    need_aux = (d.methods & (EC_METHOD_BIT(EC_PROGRESSIVE) |
+                             EC_METHOD_BIT(EC_PROGRESSIVE_PAPER))) != 0;
+    need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) != 0;
+    if (d.outputs & EC_OUT_RGBA) r->rgba = (float *)ec__calloc(ctx, npix, 16);
+    if (d.outputs & EC_OUT_DEPTH) r->z = (float *)ec__calloc(ctx, npix, 4);
+    if (d.outputs & EC_OUT_SKIP) r->s = (float *)ec__calloc(ctx, npix, 4);
+    if (need_aux) {
+        r->dv = (float *)ec__calloc(ctx, npix, 4);
+        r->db = (float *)ec__calloc(ctx, npix, 4);
+    }
+    if (d.methods & EC_METHOD_BIT(EC_IDEAL))
+        r->kfirst = (int32_t *)ec__calloc(ctx, npix, 4);
+    r->ws = (ec__wstats *)ec__calloc(ctx, (size_t)r->n_threads,
+                                     sizeof(ec__wstats));
+    if (((d.outputs & EC_OUT_RGBA) && !r->rgba) ||
+        ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
+        ((d.outputs & EC_OUT_SKIP) && !r->s) ||
+        (need_aux && (!r->dv || !r->db)) ||
+        ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
+        goto oom;
+    if (ec__class_alloc(ctx, pyr, need_cells, &r->cls) != EC_OK) goto oom;
+    st = ec__pool_create(ctx, r->n_threads, &r->pool);
+    if (st != EC_OK) {
+        free_buffers(r);
+        ec__free(ctx, r);
+        return EC_CTX_FAIL(ctx, st, st == EC_ENOMEM ? "render: out of memory"
+                                    : "render: could not start %d threads",
+                           (int)r->n_threads);
+    }
+    r->msg[0] = '\0';
+    *out = r;
+    return EC_OK;
+oom:
+    free_buffers(r);
+    ec__free(ctx, r);
+    return EC_CTX_FAIL(ctx, EC_ENOMEM, "render: out of memory for %dx%d buffers",
+                       (int)d.width, (int)d.height);
+}
+
+void ec_render_destroy(ec_render *r)
+{
+    if (!r) return;
+    ec__pool_destroy(r->pool);
+    free_buffers(r);
+    ec__free(r->ctx, r);
+}
+
+const char *ec_render_last_error(const ec_render *r)
+{
+    return r ? r->msg : "";
+}
+
+const float *ec_render_output(const ec_render *r, uint32_t which)
+{
+    if (!r) return NULL;
+    switch (which) {
+    case EC_OUT_RGBA: return r->rgba;
+    case EC_OUT_DEPTH: return r->z;
+    case EC_OUT_SKIP: return r->s;
+    default: return NULL;
+    }
+}
+
+ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
+{
+    float *raw, *tab, *tmp;
+    int32_t *nzc;
+    size_t n;
+    if (!r) return EC_EINVAL;
+    if (!tf) return R_FAIL(r, EC_EINVAL, "set_tf: tf is NULL");
+    n = 4 * (size_t)tf->m;
+    raw = (float *)ec__calloc(r->ctx, n, sizeof(float));
+    tab = (float *)ec__calloc(r->ctx, n, sizeof(float));
+    tmp = (float *)ec__calloc(r->ctx, n, sizeof(float));
+    nzc = (int32_t *)ec__calloc(r->ctx, (size_t)tf->m + 2, sizeof(int32_t));
+    if (!raw || !tab || !tmp || !nzc) {
+        ec__free(r->ctx, raw);
+        ec__free(r->ctx, tab);
+        ec__free(r->ctx, tmp);
+        ec__free(r->ctx, nzc);
+        return R_FAIL(r, EC_ENOMEM, "set_tf: out of memory");
+    }
+    ec_memcpy(raw, tf->rgba, n * sizeof(float));
+    ec__free(r->ctx, r->tf_raw);
+    ec__free(r->ctx, r->tf_table);
+    ec__free(r->ctx, r->tf_tmp);
+    ec__free(r->ctx, r->cls.nzc);
+    r->tf_raw = raw;
+    r->tf_table = tab;
+    r->tf_tmp = tmp;
+    r->cls.nzc = nzc;
+    r->tf_m = tf->m;
+    r->tf_lo = tf->lo;
+    r->tf_hi = tf->hi;
+    r->tf_lref = tf->l_ref;
+    r->tf_dt = 0.0;
+    r->class_valid = 0;
+    return EC_OK;
+}
+
+/* Corrects the table for dt; reclassifies when the set of zero-opacity
+ * entries changed (or was never classified). */
+static void prepare_tf(ec_render *r, double dt, double lref)
+{
+    int32_t i;
+    int same = r->class_valid;
+    if (r->tf_dt == dt && r->class_valid) return;
+    ec__tf_correct(r->tf_raw, r->tf_m, dt, lref, r->tf_tmp);
+    for (i = 0; i < r->tf_m && same; i++)
+        same = (r->tf_tmp[4 * i + 3] == 0.0f) ==
+               (r->tf_table[4 * i + 3] == 0.0f);
+    {
+        float *x = r->tf_table;
+        r->tf_table = r->tf_tmp;
+        r->tf_tmp = x;
+    }
+    r->tf_dt = dt;
+    r->fr.tf.table = r->tf_table;
+    r->fr.tf.m = r->tf_m;
+    r->fr.tf.lo = r->tf_lo;
+    r->fr.tf.scale = (float)((double)(r->tf_m - 1) /
+                             ((double)r->tf_hi - (double)r->tf_lo));
+    r->fr.tf.xmax = (float)(r->tf_m - 1);
+    if (!same) {
+        ec__classify(r->pyr, &r->fr.tf, &r->cls);
+        r->class_valid = 1;
+    }
+}
+
+static int finite_f(float x) { return x == x && x - x == 0.0f; }
+
+/* ------------------------------------------------------------ pixels */
+
+typedef struct level_job {
+    ec_render *r;
+    int32_t s;             /* interval of this level */
+    int32_t first;         /* 1: level 0 (or a single-level method) */
+    int32_t pass;          /* 0 ideal pre-pass, 1 render */
+} level_job;
+
+static void put(const ec__frame *fr, size_t i, const ec__ray_out *o)
+{
+    if (fr->rgba) {
+        fr->rgba[4 * i + 0] = o->rgba[0];
+        fr->rgba[4 * i + 1] = o->rgba[1];
+        fr->rgba[4 * i + 2] = o->rgba[2];
+        fr->rgba[4 * i + 3] = o->rgba[3];
+    }
+    if (fr->z) fr->z[i] = o->z;
+    if (fr->s) fr->s[i] = o->s;
+}
+
+static double sin_between(const float a[3], const float b[3])
+{
+    double x = (double)a[1] * b[2] - (double)a[2] * b[1];
+    double y = (double)a[2] * b[0] - (double)a[0] * b[2];
+    double z = (double)a[0] * b[1] - (double)a[1] * b[0];
+    return sqrt(x * x + y * y + z * z);
+}
+
+/* Previous-lattice neighbours of a new pixel at interval s. */
+static int neighbours(const ec__frame *fr, int32_t x, int32_t y, int32_t s,
+                      int32_t nx[4], int32_t ny[4])
+{
+    int32_t s2 = 2 * s, cand[4][2], nc = 0, n = 0, i;
+    int xo = (x % s2) != 0, yo = (y % s2) != 0;
+    if (xo && !yo) {
+        cand[0][0] = x - s; cand[0][1] = y;
+        cand[1][0] = x + s; cand[1][1] = y;
+        nc = 2;
+    } else if (!xo && yo) {
+        cand[0][0] = x; cand[0][1] = y - s;
+        cand[1][0] = x; cand[1][1] = y + s;
+        nc = 2;
+    } else {
+        cand[0][0] = x - s; cand[0][1] = y - s;
+        cand[1][0] = x + s; cand[1][1] = y - s;
+        cand[2][0] = x - s; cand[2][1] = y + s;
+        cand[3][0] = x + s; cand[3][1] = y + s;
+        nc = 4;
+    }
+    for (i = 0; i < nc; i++)
+        if (cand[i][0] >= 0 && cand[i][0] < fr->w && cand[i][1] >= 0 &&
+            cand[i][1] < fr->h) {
+            nx[n] = cand[i][0];
+            ny[n] = cand[i][1];
+            n++;
+        }
+    return n;
+}
+
+static double paper_depth(const ec__frame *fr, size_t i)
+{
+    double dv = fr->dv[i], db = fr->db[i];
+    if (dv <= fr->r_v) return dv;
+    if (db <= fr->r_b) return db;
+    return fr->r_b;
+}
+
+static void cast_pixel(const level_job *job, int32_t x, int32_t y,
+                       ec__wstats *ws)
+{
+    const ec__frame *fr = &job->r->fr;
+    size_t i = (size_t)y * (size_t)fr->w + (size_t)x;
+    ec__ray ray;
+    ec__ray_out o;
+    int32_t k0 = 0;
+    ec__ray_setup(fr, x, y, &ray);
+    switch (fr->method) {
+    case EC_BRUTE:
+        ec__march(fr, &ray, 0, 0, &o);
+        break;
+    case EC_BLOCK:
+        ec__march(fr, &ray, 0, EC__M_BLOCKS, &o);
+        break;
+    case EC_IDEAL:
+        if (job->pass == 0) {
+            ec__march(fr, &ray, 0, EC__M_FIRST, &o);
+            fr->kfirst[i] = o.k_first;
+            return;
+        }
+        if (fr->kfirst[i] < 0) {
+            /* nothing non-empty: no sample to take */
+            ec__march(fr, &ray, ray.k_out, 0, &o);
+        } else {
+            ec__march(fr, &ray, fr->kfirst[i], 0, &o);
+        }
+        break;
+    case EC_PROGRESSIVE_PAPER: {
+        if (!job->first) {
+            int32_t nx[4], ny[4], n = neighbours(fr, x, y, job->s, nx, ny), q;
+            double de = INFINITY;
+            for (q = 0; q < n; q++) {
+                double dq = paper_depth(fr, (size_t)ny[q] * fr->w + nx[q]);
+                if (dq < de) de = dq;
+            }
+            if (n > 0) k0 = ec__first_k_at_or_after(fr, de);
+        }
+        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_DBLOCK, &o);
+        fr->dv[i] = o.k_first < 0 ? INFINITY
+                    : ec__sample_t(fr, o.k_first > 0 ? o.k_first - 1 : 0);
+        fr->db[i] = o.k_dblock < 0 ? INFINITY
+                    : ec__sample_t(fr, o.k_dblock > 0 ? o.k_dblock - 1 : 0);
+        break;
+    }
+    default: { /* EC_PROGRESSIVE */
+        if (!job->first && fr->corridors) {
+            int32_t nx[4], ny[4], n = neighbours(fr, x, y, job->s, nx, ny), q;
+            double L = 0.0;
+            const double bv = (1.0 - EC_ETA) * fr->s_min;
+            const double bb = bv * fr->leaf;
+            for (q = 0; q < n; q++) {
+                size_t j = (size_t)ny[q] * fr->w + nx[q];
+                float dn[3];
+                double su, lv, lb;
+                ec__camera_dir(&fr->cam, nx[q], ny[q], dn);
+                su = sin_between(ray.d, dn) * (1.0 + 1e-5) + 1e-6;
+                lv = bv / su;
+                lb = bb / su;
+                if ((double)fr->dv[j] < lv) lv = fr->dv[j];
+                if ((double)fr->db[j] < lb) lb = fr->db[j];
+                if (lv > L) L = lv;
+                if (lb > L) L = lb;
+            }
+            k0 = ec__first_k_at_or_after(fr, L);
+        }
+        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_CELLS, &o);
+        if (!fr->last_level && fr->corridors) {
+            double dv, db;
+            ec__corridors(fr, &ray, &dv, &db);
+            /* stored as float rounded down, so never longer than proven */
+            fr->dv[i] = (float)dv > dv ? nextafterf((float)dv, 0.0f)
+                                       : (float)dv;
+            fr->db[i] = (float)db > db ? nextafterf((float)db, 0.0f)
+                                       : (float)db;
+        }
+        break;
+    }
+    }
+    put(fr, i, &o);
+    ws->rays++;
+    ws->samples += o.samples;
+    if (o.k_stop > ray.k_in)
+        ws->skipped += (uint64_t)(o.k_stop - ray.k_in) - o.samples;
+}
+
+static void row_job(void *arg, int32_t worker, int32_t item)
+{
+    const level_job *job = (const level_job *)arg;
+    ec_render *r = job->r;
+    int32_t s = job->s, y = item * s, x;
+    int skip_even = !job->first && (y % (2 * s)) == 0;
+    ec__wstats *ws = &r->ws[worker];
+    for (x = 0; x < r->w; x += s) {
+        if (skip_even && (x % (2 * s)) == 0) continue;
+        cast_pixel(job, x, y, ws);
+    }
+}
+
+static void run_level(ec_render *r, level_job *job)
+{
+    int32_t n_rows = (r->h - 1) / job->s + 1;
+    ec__pool_run(r->pool, row_job, job, n_rows);
+}
+
+/* Fill pixels not cast yet with the cast pixel at (x - x%s, y - y%s). */
+static void fill_preview(ec_render *r, int32_t s)
+{
+    int32_t x, y;
+    for (y = 0; y < r->h; y++)
+        for (x = 0; x < r->w; x++) {
+            size_t i = (size_t)y * r->w + x, j;
+            if (x % s == 0 && y % s == 0) continue;
+            j = (size_t)(y - y % s) * r->w + (size_t)(x - x % s);
+            if (r->rgba) ec_memcpy(r->rgba + 4 * i, r->rgba + 4 * j, 16);
+            if (r->z) r->z[i] = r->z[j];
+            if (r->s) r->s[i] = r->s[j];
+        }
+}
+
+/* -------------------------------------------------------------- frame */
+
+static ec_status setup_frame(ec_render *r, const ec_camera *cam,
+                             const ec_settings *st)
+{
+    ec__frame *fr = &r->fr;
+    const ec_volume *v = r->vol;
+    const char *why;
+    ec_status s;
+    double dt, tfar = 0.0, lref;
+    int a, c;
+    s = ec__camera_setup(&fr->cam, cam, r->w, r->h, &why);
+    if (s != EC_OK) return R_FAIL(r, s, "%s", why);
+    if (st->method < EC_BRUTE || st->method > EC_PROGRESSIVE)
+        return R_FAIL(r, EC_EINVAL, "settings: unknown method %d",
+                      (int)st->method);
+    if (!(r->methods & EC_METHOD_BIT(st->method)))
+        return R_FAIL(r, EC_EINVAL,
+                      "settings: method %s not in the renderer's method mask",
+                      ec_method_name(st->method));
+    if (st->ns < 1 || st->ns > EC_NS_MAX || (st->ns & (st->ns - 1)) != 0)
+        return R_FAIL(r, EC_EINVAL,
+                      "settings: ns %d must be a power of two in 1..%d",
+                      (int)st->ns, EC_NS_MAX);
+    if (!finite_f(st->step) || !finite_f(st->ert_eps) || !finite_f(st->t_max) ||
+        !finite_f(st->ka) || !finite_f(st->kd) || !finite_f(st->ks) ||
+        !finite_f(st->shininess) || !finite_f(st->k1) || !finite_f(st->k2))
+        return R_FAIL(r, EC_ENONFINITE, "settings: non-finite value");
+    if (st->step < 0.0f)
+        return R_FAIL(r, EC_EINVAL, "settings: step %g < 0", (double)st->step);
+    if (!(st->ert_eps >= 0.0f && st->ert_eps < 1.0f))
+        return R_FAIL(r, EC_EINVAL, "settings: ert_eps %g not in [0, 1)",
+                      (double)st->ert_eps);
+    if (st->t_max < 0.0f)
+        return R_FAIL(r, EC_EINVAL, "settings: t_max %g < 0", (double)st->t_max);
+    if (st->ka < 0.0f || st->kd < 0.0f || st->ks < 0.0f ||
+        st->shininess < 0.0f || st->k1 < 0.0f || st->k2 < 0.0f)
+        return R_FAIL(r, EC_EINVAL, "settings: shading terms must be >= 0");
+    fr->s_min = v->s[0];
+    if (v->s[1] < fr->s_min) fr->s_min = v->s[1];
+    if (v->s[2] < fr->s_min) fr->s_min = v->s[2];
+    fr->dt = st->step > 0.0f ? st->step : 0.5f * fr->s_min;
+    dt = fr->dt;
+    /* farthest domain corner from the eye bounds every in-domain t */
+    for (c = 0; c < 8; c++) {
+        double d2 = 0.0;
+        for (a = 0; a < 3; a++) {
+            double corner = (double)v->o[a] +
+                            ((c >> a) & 1 ? (double)(v->n[a] - 1) * v->s[a] : 0.0);
+            double dd = corner - (double)fr->cam.e[a];
+            d2 += dd * dd;
+        }
+        if (d2 > tfar) tfar = d2;
+    }
+    tfar = sqrt(tfar);
+    if (tfar * 1.001 / dt + 8.0 > 16777216.0 - 8.0)
+        return R_FAIL(r, EC_EINVAL,
+                      "settings: step %g mm too small for rays of %g mm "
+                      "(more than 2^24 samples)", dt, tfar);
+    fr->k_max = (int32_t)(tfar * 1.001 / dt) + 8;
+    if (st->t_max > 0.0f) {
+        int32_t k = (int32_t)((double)st->t_max / dt);
+        if (k > fr->k_max) k = fr->k_max;
+        while (k > 0 && ec__sample_t(fr, k) > st->t_max) k--;
+        while (k < fr->k_max && ec__sample_t(fr, k + 1) <= st->t_max) k++;
+        fr->k_tmax = k;
+    } else {
+        fr->k_tmax = fr->k_max;
+    }
+    fr->a_stop = 1.0f - st->ert_eps;
+    fr->shade.on = st->shade != 0;
+    fr->shade.ka = st->ka;
+    fr->shade.kd = st->kd;
+    fr->shade.ks = st->ks;
+    fr->shade.shininess = st->shininess;
+    fr->shade.k1 = st->k1;
+    fr->shade.k2 = st->k2;
+    fr->vol = v;
+    fr->pyr = r->pyr;
+    fr->cls = &r->cls;
+    fr->leaf = r->pyr->leaf;
+    for (a = 0; a < 3; a++) {
+        fr->n[a] = v->n[a];
+        fr->nc[a] = v->n[a] - 1;
+    }
+    fr->method = st->method;
+    fr->ns = st->ns;
+    fr->w = r->w;
+    fr->h = r->h;
+    fr->outputs = r->outputs;
+    fr->rgba = r->rgba;
+    fr->z = r->z;
+    fr->s = r->s;
+    fr->dv = r->dv;
+    fr->db = r->db;
+    fr->kfirst = r->kfirst;
+    lref = r->tf_lref > 0.0f ? (double)r->tf_lref : (double)fr->s_min;
+    prepare_tf(r, dt, lref);
+    /* corridors need float rounding of sample positions well below
+     * EC_ETA/4 cells (docs/ALGORITHM.md) */
+    {
+        double m = 0.0;
+        for (a = 0; a < 3; a++) {
+            double ue = fabs(((double)fr->cam.e[a] - v->o[a]) / v->s[a]);
+            if (ue > m) m = ue;
+            if ((double)v->n[a] > m) m = v->n[a];
+        }
+        fr->corridors = (6.0 * m) * ldexp(1.0, -20) < EC_ETA / 4.0;
+    }
+    /* smallest angle between adjacent pixels is at the image corner */
+    {
+        float d0[3], d1[3], d2[3];
+        double smin = 1.0;
+        ec__camera_dir(&fr->cam, 0, 0, d0);
+        if (r->w > 1) {
+            ec__camera_dir(&fr->cam, 1, 0, d1);
+            smin = sin_between(d0, d1);
+        }
+        if (r->h > 1) {
+            double q;
+            ec__camera_dir(&fr->cam, 0, 1, d2);
+            q = sin_between(d0, d2);
+            if (q < smin) smin = q;
+        }
+        smin = 0.5 * smin + 1e-6;
+        fr->t_cap_v = (1.0 - EC_ETA) * fr->s_min / smin;
+        if (fr->t_cap_v > tfar) fr->t_cap_v = tfar;
+        fr->t_cap_b = (1.0 - EC_ETA) * fr->s_min * fr->leaf / smin;
+        if (fr->t_cap_b > tfar) fr->t_cap_b = tfar;
+    }
+    return EC_OK;
+}
+
+static void collect(ec_render *r, ec_level_stats *ls)
+{
+    int32_t i;
+    ls->rays = ls->samples = ls->skipped = 0;
+    for (i = 0; i < r->n_threads; i++) {
+        ls->rays += r->ws[i].rays;
+        ls->samples += r->ws[i].samples;
+        ls->skipped += r->ws[i].skipped;
+        r->ws[i].rays = r->ws[i].samples = r->ws[i].skipped = 0;
+    }
+}
+
+ec_status ec_render_run(ec_render *r, const ec_camera *cam,
+                        const ec_settings *settings, ec_level_fn fn, void *user,
+                        ec_frame_stats *stats)
+{
+    ec_settings st;
+    ec_frame_stats fs;
+    ec_status s;
+    level_job job;
+    int32_t n_levels, l, interval;
+    uint32_t fpu;
+    int progressive;
+    if (!r) return EC_EINVAL;
+    if (!cam) return R_FAIL(r, EC_EINVAL, "run: camera is NULL");
+    if (r->bad) return R_FAIL(r, EC_EBADSTATE, "run: renderer unusable");
+    if (!r->tf_raw) return R_FAIL(r, EC_ENOTF, "run: no transfer function set");
+    if (stats && stats->struct_size < sizeof(size_t))
+        return R_FAIL(r, EC_EINVAL, "run: stats->struct_size not set");
+    ec_settings_init(&st);
+    if (settings) {
+        size_t n = settings->struct_size;
+        if (n < sizeof(size_t))
+            return R_FAIL(r, EC_EINVAL, "run: settings->struct_size not set");
+        ec_memcpy(&st, settings, n < sizeof st ? n : sizeof st);
+        st.struct_size = sizeof st;
+    }
+    fpu = ec__fpu_enter();
+    s = setup_frame(r, cam, &st);
+    if (s != EC_OK) {
+        ec__fpu_leave(fpu);
+        return s;
+    }
+    ec_memset(&fs, 0, sizeof fs);
+    fs.struct_size = sizeof fs;
+    progressive = st.method == EC_PROGRESSIVE ||
+                  st.method == EC_PROGRESSIVE_PAPER;
+    n_levels = 1;
+    if (progressive)
+        for (interval = st.ns; interval > 1; interval /= 2) n_levels++;
+    job.r = r;
+    if (st.method == EC_IDEAL) {
+        double t0 = ec__now_ms();
+        job.s = 1;
+        job.first = 1;
+        job.pass = 0;
+        r->fr.last_level = 1;
+        run_level(r, &job);
+        collect(r, &fs.levels[0]); /* discarded: untimed pre-pass */
+        fs.prepass_ms = ec__now_ms() - t0;
+    }
+    s = EC_OK;
+    interval = progressive ? st.ns : 1;
+    for (l = 0; l < n_levels; l++, interval /= 2) {
+        ec_level_stats *ls = &fs.levels[l];
+        double t0 = ec__now_ms();
+        job.s = interval;
+        job.first = l == 0;
+        job.pass = 1;
+        r->fr.interval = interval;
+        r->fr.last_level = l == n_levels - 1;
+        if (st.method == EC_PROGRESSIVE_PAPER && l > 0) {
+            double a0 = 2.0 * atan(2.0 * interval * (double)r->fr.cam.t /
+                                   (double)r->h);
+            double sh = sin(0.5 * a0);
+            r->fr.r_v = r->fr.s_min / sh;
+            r->fr.r_b = r->fr.leaf * r->fr.s_min / (2.0 * sh);
+        }
+        run_level(r, &job);
+        collect(r, ls);
+        ls->level = l;
+        ls->interval = interval;
+        ls->ms = ec__now_ms() - t0;
+        fs.rays += ls->rays;
+        fs.samples += ls->samples;
+        fs.skipped += ls->skipped;
+        fs.ms += ls->ms;
+        fs.n_levels = l + 1;
+        if (fn) {
+            ec_level_info info;
+            int32_t ret;
+            if (interval > 1) fill_preview(r, interval);
+            ec_memset(&info, 0, sizeof info);
+            info.struct_size = sizeof info;
+            info.level = l;
+            info.n_levels = n_levels;
+            info.interval = interval;
+            info.width = r->w;
+            info.height = r->h;
+            info.rgba = r->rgba;
+            info.depth = r->z;
+            info.skip = r->s;
+            info.stats = *ls;
+            ec__fpu_leave(fpu);
+            ret = fn(user, &info);
+            fpu = ec__fpu_enter();
+            if (ret != 0) {
+                s = R_FAIL(r, EC_ECANCELLED, "run: cancelled at level %d",
+                           (int)l);
+                break;
+            }
+        }
+    }
+    ec__fpu_leave(fpu);
+    if (stats) {
+        size_t n = stats->struct_size < sizeof fs ? stats->struct_size
+                                                  : sizeof fs;
+        ec_memcpy(stats, &fs, n);
+        stats->struct_size = n;
+    }
+    return s;
+}

@@ -1,0 +1,128 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Renderer internals: the per-frame constants every worker reads, the
+ * classification bit arrays, and the marching kernel's interface.
+ */
+#ifndef EC_RENDER_INTERNAL_H
+#define EC_RENDER_INTERNAL_H
+
+#include "internal.h"
+
+/* Slack (in cells) that the corridor argument of docs/ALGORITHM.md keeps
+ * for float rounding: a corridor is used only where the exact distance to
+ * the neighbour ray stays below 1 - EC_ETA cells (or leaf blocks). */
+#define EC_ETA 0.25
+
+/* Classification of the current TF, owned by the renderer. */
+typedef struct ec__class {
+    uint8_t *blk_t;        /* per block of every pyramid level: transparent */
+    uint8_t *blk_n;        /* padded leaf grid: block and its 26 neighbours
+                              transparent */
+    int32_t pb[3];         /* padded leaf grid dims: nb + 2 */
+    uint64_t *cell_t;      /* bit per cell: transparent (NULL if unused) */
+    uint64_t *cell_n;      /* bit per padded cell: cell and 26 neighbours
+                              transparent */
+    int32_t pc[3];         /* padded cell grid dims: nc + 2 */
+    int32_t *nzc;          /* prefix count of non-zero opacity entries, m+1 */
+} ec__class;
+
+static inline int ec__bit(const uint64_t *b, size_t i)
+{
+    return (int)((b[i >> 6] >> (i & 63)) & 1u);
+}
+
+/* Everything a worker needs for one frame; read-only while workers run. */
+typedef struct ec__frame {
+    const ec_volume *vol;
+    const ec_pyramid *pyr;
+    const ec__class *cls;
+    ec__camera cam;
+    ec__tfmap tf;
+    ec__shade shade;
+    int32_t n[3], nc[3], leaf;
+    float dt;
+    int32_t k_max;         /* no sample index beyond this is ever inside */
+    int32_t k_tmax;        /* last sample index with t_k <= t_max */
+    float a_stop;          /* 1 - eps */
+    float s_min;
+    int32_t method;
+    int32_t ns;
+    int32_t corridors;     /* 1: corridor starts are valid this frame */
+    double t_cap_v;        /* cell corridor DDA stops here */
+    double t_cap_b;        /* block corridor DDA stops here */
+    uint32_t outputs;
+    int32_t w, h;
+    float *rgba, *z, *s;   /* outputs (NULL if not requested) */
+    float *dv, *db;        /* per pixel: corridor lengths, or the paper's
+                              voxel-/block-wise depths */
+    int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
+    /* current level */
+    int32_t interval;
+    int32_t last_level;
+    double r_v, r_b;       /* progressive_paper criteria of this level */
+} ec__frame;
+
+/* Per-worker statistics. */
+typedef struct ec__wstats {
+    uint64_t rays, samples, skipped;
+    char pad[64 - 3 * sizeof(uint64_t)];
+} ec__wstats;
+
+/* A primary ray in voxel coordinates. */
+typedef struct ec__ray {
+    float d[3];            /* world direction, unit */
+    float ue[3], ud[3];    /* voxel-space eye and direction */
+    int32_t k_in, k_out;   /* samples k_in <= k < k_out are in the domain */
+} ec__ray;
+
+typedef struct ec__ray_out {
+    float rgba[4];
+    float z, s;
+    int32_t k_first;       /* first non-empty sample, -1 none */
+    int32_t k_dblock;      /* first sample in a non-transparent leaf, -1 */
+    uint32_t samples;      /* trilinear evaluations */
+    int32_t k_stop;        /* where sampling ended */
+} ec__ray_out;
+
+enum {
+    EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
+    EC__M_CELLS = 2,       /* jump over transparent cells */
+    EC__M_FIRST = 4,       /* stop at the first non-empty sample */
+    EC__M_DBLOCK = 8       /* record k_dblock (progressive_paper) */
+};
+
+void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
+float ec__sample_t(const ec__frame *fr, int32_t k);
+void ec__march(const ec__frame *fr, const ec__ray *ray, int32_t k_start,
+               unsigned flags, ec__ray_out *o);
+/* Corridor lengths of a cast ray (docs/ALGORITHM.md): *db along leaf blocks
+ * whose 3x3x3 block neighbourhood is transparent, *dv along cells whose
+ * 3x3x3 cell neighbourhood is transparent (dv >= db). */
+void ec__corridors(const ec__frame *fr, const ec__ray *ray, double *dv,
+                   double *db);
+/* Smallest k with t_k >= t (t >= 0). */
+int32_t ec__first_k_at_or_after(const ec__frame *fr, double t);
+
+/* classify.c */
+ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
+                          int cells, ec__class *c);
+void ec__class_free(const ec_ctx *ctx, ec__class *c);
+/* Classifies blocks (and cells when allocated) for a corrected table. */
+void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c);
+
+/* sched.c */
+typedef struct ec__pool ec__pool;
+typedef void (*ec__job_fn)(void *arg, int32_t worker, int32_t item);
+ec_status ec__pool_create(const ec_ctx *ctx, int32_t n_threads,
+                          ec__pool **out);
+/* Runs fn(arg, worker, item) for item in [0, n_items) on the caller and the
+ * pool's workers; returns when all are done. worker is in [0, n_threads). */
+void ec__pool_run(ec__pool *p, ec__job_fn fn, void *arg, int32_t n_items);
+void ec__pool_destroy(ec__pool *p);
+
+/* cpu.c: flush-to-zero / denormals-are-zero for the rendering threads. */
+uint32_t ec__fpu_enter(void);
+void ec__fpu_leave(uint32_t saved);
+double ec__now_ms(void);
+
+#endif /* EC_RENDER_INTERNAL_H */
