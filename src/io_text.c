@@ -1,0 +1,263 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Text readers of the optional I/O part: transfer-function nodes
+ * ("value r g b a" a line) and camera paths ("x y z dx dy dz ux uy uz" a
+ * line). '#' starts a comment that runs to the end of the line; blank
+ * lines are ignored. Every parse error names the offending line.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "endocast.h"
+#include "ec_io.h"
+
+/* Longest accepted line (bytes, without the newline). */
+#define TEXT_LINE_MAX 4096
+/* Upper bound on the number of records, keeps size math trivially safe. */
+#define TEXT_RECORDS_MAX (1 << 24)
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 3, 4)))
+#endif
+static void text_msg(char *msg, size_t msg_size, const char *fmt, ...)
+{
+    va_list ap;
+    if (msg == NULL || msg_size == 0)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(msg, msg_size, fmt, ap);
+    va_end(ap);
+}
+
+enum { LINE_OK = 1, LINE_EOF = 0, LINE_LONG = -1, LINE_ERR = -2,
+       LINE_NUL = -3 };
+
+/* Reads one line into buf (NUL-terminated, newline and a trailing CR
+ * removed). LINE_EOF only when nothing at all was read. */
+static int text_read_line(FILE *f, char *buf, size_t cap)
+{
+    size_t len = 0;
+    int c;
+    int any = 0;
+    int nul = 0;
+
+    while ((c = fgetc(f)) != EOF) {
+        any = 1;
+        if (c == '\n')
+            break;
+        if (c == '\0')
+            nul = 1;
+        if (len + 1 >= cap) {
+            /* Swallow the rest of the line so that the caller may report
+             * the line number; the result is an error anyway. */
+            while ((c = fgetc(f)) != EOF && c != '\n') {
+            }
+            return LINE_LONG;
+        }
+        buf[len++] = (char)c;
+    }
+    if (ferror(f))
+        return LINE_ERR;
+    if (!any)
+        return LINE_EOF;
+    if (len > 0 && buf[len - 1] == '\r')
+        len--;
+    buf[len] = '\0';
+    return nul ? LINE_NUL : LINE_OK;
+}
+
+static int text_is_space(char c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+/* Parses exactly k whitespace-separated finite floats from s (comment
+ * already stripped). Returns 1 on success, 0 if blank, -1 on a malformed
+ * line (too few/many numbers, garbage), -2 if a number is not finite. */
+static int text_parse_floats(const char *s, float *v, int k)
+{
+    const char *p = s;
+    int i;
+
+    while (text_is_space(*p))
+        p++;
+    if (*p == '\0')
+        return 0;
+    for (i = 0; i < k; ++i) {
+        char *end;
+        double d;
+        while (text_is_space(*p))
+            p++;
+        if (*p == '\0')
+            return -1;
+        errno = 0;
+        d = strtod(p, &end);
+        if (end == p)
+            return -1;
+        if (*end != '\0' && !text_is_space(*end))
+            return -1;
+        if (!isfinite(d) || d > 3.4028234663852886e38 ||
+            d < -3.4028234663852886e38)
+            return -2;
+        v[i] = (float)d;
+        p = end;
+    }
+    while (text_is_space(*p))
+        p++;
+    return *p == '\0' ? 1 : -1;
+}
+
+/* Reads records of k floats a line. check_ascending: the first float of
+ * each record must be strictly greater than the previous record's.
+ * what: "transfer function" / "camera path" for messages. */
+static ec_status text_read_records(const char *path, int k,
+                                   int check_ascending, int32_t min_records,
+                                   const char *what, float **out,
+                                   int32_t *n_out, char *msg, size_t msg_size)
+{
+    FILE *f;
+    char *line = NULL;
+    float *data = NULL;
+    size_t cap = 0;
+    size_t count = 0;
+    long lineno = 0;
+    ec_status st = EC_OK;
+
+    if (out != NULL)
+        *out = NULL;
+    if (n_out != NULL)
+        *n_out = 0;
+    if (path == NULL || out == NULL || n_out == NULL) {
+        text_msg(msg, msg_size, "%s reader: NULL argument", what);
+        return EC_EINVAL;
+    }
+    f = fopen(path, "rb");
+    if (f == NULL) {
+        text_msg(msg, msg_size, "cannot open %s file '%s': %s", what, path,
+                 strerror(errno));
+        return EC_EIO;
+    }
+    line = (char *)malloc(TEXT_LINE_MAX + 1);
+    if (line == NULL) {
+        fclose(f);
+        text_msg(msg, msg_size, "out of memory reading '%s'", path);
+        return EC_ENOMEM;
+    }
+
+    for (;;) {
+        float v[16];
+        char *hash;
+        int r = text_read_line(f, line, TEXT_LINE_MAX + 1);
+        int pr;
+
+        if (r == LINE_EOF)
+            break;
+        lineno++;
+        if (r == LINE_LONG) {
+            text_msg(msg, msg_size, "%s:%ld: line longer than %d bytes",
+                     path, lineno, TEXT_LINE_MAX);
+            st = EC_EFORMAT;
+            break;
+        }
+        if (r == LINE_ERR) {
+            text_msg(msg, msg_size, "%s: read error after line %ld", path,
+                     lineno - 1);
+            st = EC_EIO;
+            break;
+        }
+        if (r == LINE_NUL) {
+            text_msg(msg, msg_size, "%s:%ld: NUL byte in a text line", path,
+                     lineno);
+            st = EC_EFORMAT;
+            break;
+        }
+        hash = strchr(line, '#');
+        if (hash != NULL)
+            *hash = '\0';
+        pr = text_parse_floats(line, v, k);
+        if (pr == 0)
+            continue;
+        if (pr == -1) {
+            text_msg(msg, msg_size,
+                     "%s:%ld: expected %d numbers in a %s line", path,
+                     lineno, k, what);
+            st = EC_EFORMAT;
+            break;
+        }
+        if (pr == -2) {
+            text_msg(msg, msg_size, "%s:%ld: non-finite number", path,
+                     lineno);
+            st = EC_EFORMAT;
+            break;
+        }
+        if (check_ascending && count > 0 &&
+            !(v[0] > data[(count - 1) * (size_t)k])) {
+            text_msg(msg, msg_size,
+                     "%s:%ld: node values must be strictly ascending "
+                     "(%g after %g)",
+                     path, lineno, (double)v[0],
+                     (double)data[(count - 1) * (size_t)k]);
+            st = EC_EFORMAT;
+            break;
+        }
+        if (count == cap) {
+            size_t ncap = cap ? cap * 2 : 16;
+            float *nd;
+            if (ncap > TEXT_RECORDS_MAX) {
+                text_msg(msg, msg_size, "%s:%ld: more than %d records", path,
+                         lineno, TEXT_RECORDS_MAX);
+                st = EC_EOVERFLOW;
+                break;
+            }
+            nd = (float *)realloc(data, ncap * (size_t)k * sizeof(float));
+            if (nd == NULL) {
+                text_msg(msg, msg_size, "out of memory reading '%s'", path);
+                st = EC_ENOMEM;
+                break;
+            }
+            data = nd;
+            cap = ncap;
+        }
+        memcpy(data + count * (size_t)k, v, (size_t)k * sizeof(float));
+        count++;
+    }
+    free(line);
+    fclose(f);
+
+    if (st == EC_OK && count < (size_t)min_records) {
+        text_msg(msg, msg_size, "%s: %s needs at least %d entr%s, found %lu",
+                 path, what, (int)min_records, min_records == 1 ? "y" : "ies",
+                 (unsigned long)count);
+        st = EC_EFORMAT;
+    }
+    if (st != EC_OK) {
+        free(data);
+        return st;
+    }
+    *out = data;
+    *n_out = (int32_t)count;
+    return EC_OK;
+}
+
+ec_status ec_io_read_tf(const char *path, float **nodes, int32_t *n,
+                        char *msg, size_t msg_size)
+{
+    return text_read_records(path, 5, 1, 2, "transfer function", nodes, n,
+                             msg, msg_size);
+}
+
+ec_status ec_io_read_path(const char *path, float **cams, int32_t *n,
+                          char *msg, size_t msg_size)
+{
+    return text_read_records(path, 9, 0, 1, "camera path", cams, n, msg,
+                             msg_size);
+}
+
+void ec_io_free(void *p)
+{
+    free(p);
+}
