@@ -51,21 +51,21 @@ THREAD_LIBS := -lpthread
 endif
 CORE_LIBS := -lm $(THREAD_LIBS)
 
-IO_CFLAGS :=
+IO_CFLAGS := -DEC_WITH_PNG=$(WITH_PNG) -DEC_WITH_EXR=$(WITH_EXR) -DEC_WITH_ZLIB=$(WITH_ZLIB)
 IO_LIBS :=
 IO_PC :=
 ifeq ($(WITH_PNG),1)
-IO_CFLAGS += -DEC_WITH_PNG=1 $(shell $(PKG_CONFIG) --cflags libpng)
+IO_CFLAGS += $(shell $(PKG_CONFIG) --cflags libpng)
 IO_LIBS += $(shell $(PKG_CONFIG) --libs libpng)
 IO_PC += libpng
 endif
 ifeq ($(WITH_EXR),1)
-IO_CFLAGS += -DEC_WITH_EXR=1 $(shell $(PKG_CONFIG) --cflags OpenEXR)
+IO_CFLAGS += $(shell $(PKG_CONFIG) --cflags OpenEXR)
 IO_LIBS += -lOpenEXRCore-3_1
 IO_PC += OpenEXR
 endif
 ifeq ($(WITH_ZLIB),1)
-IO_CFLAGS += -DEC_WITH_ZLIB=1 $(shell $(PKG_CONFIG) --cflags zlib)
+IO_CFLAGS += $(shell $(PKG_CONFIG) --cflags zlib)
 IO_LIBS += $(shell $(PKG_CONFIG) --libs zlib)
 IO_PC += zlib
 endif
@@ -141,7 +141,7 @@ $(O)/endocast-phantom: examples/endocast-phantom.c $(STATIC)
 # Tests link the static library so that they can reach internal functions.
 $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
+	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
 	    $(LDFLAGS) -lcmocka $(IO_LIBS) $(CORE_LIBS)
 
 check: features $(TESTS) $(TOOLS)

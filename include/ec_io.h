@@ -45,8 +45,8 @@ EC_API ec_status ec_io_write_png_gray(const char *path, const float *plane,
                                       float hi, char *msg, size_t msg_size);
 
 /* OpenEXR scanline file with n float32 channels (names[i], planes[i] of
- * width*height floats, row-major). Channels are written in the order given;
- * NULL planes are skipped. */
+ * width*height floats, row-major). OpenEXR stores channels sorted by name
+ * whatever the order given; NULL planes are skipped. */
 EC_API ec_status ec_io_write_exr(const char *path, int32_t width,
                                  int32_t height, int32_t n,
                                  const char *const *names,

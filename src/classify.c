@@ -8,57 +8,101 @@
  * lie between index(x(lo)) and index(x(hi)) + 1, and one prefix count of
  * non-zero entries answers the question in O(1).
  *
- * The range is first widened by |v| * 2^-16 + 16 * FLT_MIN: a trilinear
- * value computed in float can leave the hull of its 8 corners by a few
- * ulps (a + f*(b - a) is not bounded by a and b when their signs differ),
- * and flush-to-zero can move it by FLT_MIN. The widening is far larger
- * than both, so "transparent" implies "every sample inside is empty".
+ * Every range is first widened by margin = max|v| * 2^-16 + 16 * FLT_MIN
+ * (max|v| over the whole volume): a trilinear value computed in float can
+ * leave the hull of its 8 corners by a few ulps of max|v| (a + f*(b - a) is
+ * not bounded by a and b when their signs differ), and flush-to-zero can
+ * move it by FLT_MIN. The margin is far larger than both, so "transparent"
+ * implies "every sample inside is empty". One margin for all ranges makes
+ * the test separable: a cell is transparent exactly when the widened values
+ * of its 8 corners all fall in one run of zero-opacity entries.
+ *
+ * Cost: O(blocks) for the pyramid; cells are visited one by one only in
+ * leaf blocks that straddle the TF's zero set (neither transparent nor
+ * solid), and neighbourhood bits only next to such blocks.
  */
 #include "render_internal.h"
 
-static int range_clear(const ec__tfmap *tf, const int32_t *nzc, float lo,
+static void range_index(const ec__tfmap *tf, float margin, float lo, float hi,
+                        int32_t *m0, int32_t *m1)
+{
+    *m0 = ec__tf_index(tf, ec__tf_x(tf, lo - margin));
+    *m1 = ec__tf_index(tf, ec__tf_x(tf, hi + margin)) + 1;
+}
+
+/* Zero run holding every entry a lookup of v (widened) may read, or 0. */
+static inline int32_t value_run(const ec__tfmap *tf, const int32_t *zrun,
+                                float margin, float v)
+{
+    int32_t m0 = ec__tf_index(tf, ec__tf_x(tf, v - margin));
+    int32_t m1 = ec__tf_index(tf, ec__tf_x(tf, v + margin)) + 1;
+    int32_t r = zrun[m0];
+    return r != 0 && zrun[m1] == r ? r : 0;
+}
+
+/* 1: every entry a value of [lo, hi] may read has opacity 0. */
+static int range_clear(const ec__tfmap *tf, const ec__class *c, float lo,
                        float hi)
 {
-    float mag = fabsf(lo) > fabsf(hi) ? fabsf(lo) : fabsf(hi);
-    float d = mag * (1.0f / 65536.0f) + 16.0f * FLT_MIN;
-    int32_t m0 = ec__tf_index(tf, ec__tf_x(tf, lo - d));
-    int32_t m1 = ec__tf_index(tf, ec__tf_x(tf, hi + d)) + 1;
+    const int32_t *nzc = c->nzc;
+    int32_t m0, m1;
+    range_index(tf, c->margin, lo, hi, &m0, &m1);
     return nzc[m1 + 1] - nzc[m0] == 0;
 }
 
-/* 1: every entry the range may read is non-zero (no cell inside can be
- * transparent). */
-static int range_solid(const ec__tfmap *tf, const int32_t *nzc, float lo,
+/* 1: every entry it may read is non-zero, so no sub-range is clear. */
+static int range_solid(const ec__tfmap *tf, const ec__class *c, float lo,
                        float hi)
 {
-    float mag = fabsf(lo) > fabsf(hi) ? fabsf(lo) : fabsf(hi);
-    float d = mag * (1.0f / 65536.0f) + 16.0f * FLT_MIN;
-    int32_t m0 = ec__tf_index(tf, ec__tf_x(tf, lo - d));
-    int32_t m1 = ec__tf_index(tf, ec__tf_x(tf, hi + d)) + 1;
+    const int32_t *nzc = c->nzc;
+    int32_t m0, m1;
+    range_index(tf, c->margin, lo, hi, &m0, &m1);
     return nzc[m1 + 1] - nzc[m0] == m1 + 1 - m0;
 }
-
-static size_t words(size_t bits) { return (bits + 63) / 64; }
 
 ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
                           ec__class *c)
 {
-    size_t npb, ncell, npc;
+    size_t npb, nb, bits;
     int a;
     ec_memset(c, 0, sizeof *c);
-    for (a = 0; a < 3; a++) {
-        c->pb[a] = pyr->nb[0][a] + 2;
-        c->pc[a] = pyr->nc[a] + 2;
-    }
+    for (a = 0; a < 3; a++) c->pb[a] = pyr->nb[0][a] + 2;
     npb = (size_t)c->pb[0] * (size_t)c->pb[1] * (size_t)c->pb[2];
+    nb = (size_t)pyr->nb[0][0] * pyr->nb[0][1] * pyr->nb[0][2];
     c->blk_t = (uint8_t *)ec__calloc(ctx, pyr->n_blocks, 1);
     c->blk_n = (uint8_t *)ec__calloc(ctx, npb, 1);
-    if (!c->blk_t || !c->blk_n) goto oom;
+    {
+        int32_t mx = pyr->leaf + 2;
+        for (a = 0; a < 3; a++) mx = c->pb[a] > mx ? c->pb[a] : mx;
+        c->scratch_line = (uint8_t *)ec__calloc(ctx, (size_t)mx + 2, 1);
+    }
+    if (!c->blk_t || !c->blk_n || !c->scratch_line) goto oom;
+    bits = (size_t)pyr->leaf * pyr->leaf * pyr->leaf;
+    c->wpb = (int32_t)((bits + 63) / 64);
+    for (a = 0; a < 3; a++) {
+        int32_t n = pyr->nc[a] + 2, i;
+        c->cdiv[a] = (int32_t *)ec__calloc(ctx, (size_t)n, sizeof(int32_t));
+        c->cmod[a] = (int32_t *)ec__calloc(ctx, (size_t)n, sizeof(int32_t));
+        if (!c->cdiv[a] || !c->cmod[a]) goto oom;
+        for (i = 0; i < n; i++) {
+            int32_t q = i - 1;
+            int32_t d = q < 0 ? -1 : q / pyr->leaf;
+            c->cdiv[a][i] = d;
+            c->cmod[a][i] = q - d * pyr->leaf;
+        }
+    }
+    {
+        double mag = fabs((double)pyr->vol->vmin);
+        if (fabs((double)pyr->vol->vmax) > mag) mag = fabs((double)pyr->vol->vmax);
+        c->margin = (float)(mag / 65536.0) + 16.0f * FLT_MIN;
+    }
     if (cells) {
-        ncell = (size_t)pyr->nc[0] * (size_t)pyr->nc[1] * (size_t)pyr->nc[2];
-        npc = (size_t)c->pc[0] * (size_t)c->pc[1] * (size_t)c->pc[2];
-        c->cell_t = (uint64_t *)ec__calloc(ctx, words(ncell), 8);
-        c->cell_n = (uint64_t *)ec__calloc(ctx, words(npc), 8);
+        size_t e1 = (size_t)pyr->leaf + 1, e2 = (size_t)pyr->leaf + 2;
+        c->scratch_id = (int32_t *)ec__calloc(ctx, e1 * e1 * e1, sizeof(int32_t));
+        c->scratch_t = (uint8_t *)ec__calloc(ctx, e2 * e2 * e2, 1);
+        if (!c->scratch_id || !c->scratch_t) goto oom;
+        c->cell_t = (uint64_t *)ec__calloc(ctx, nb * (size_t)c->wpb, 8);
+        c->cell_n = (uint64_t *)ec__calloc(ctx, npb * (size_t)c->wpb, 8);
         if (!c->cell_t || !c->cell_n) goto oom;
     }
     return EC_OK;
@@ -69,140 +113,219 @@ oom:
 
 void ec__class_free(const ec_ctx *ctx, ec__class *c)
 {
+    int a;
     ec__free(ctx, c->blk_t);
     ec__free(ctx, c->blk_n);
     ec__free(ctx, c->cell_t);
     ec__free(ctx, c->cell_n);
     ec__free(ctx, c->nzc);
+    ec__free(ctx, c->zrun);
+    ec__free(ctx, c->scratch_id);
+    ec__free(ctx, c->scratch_t);
+    ec__free(ctx, c->scratch_line);
+    c->scratch_line = NULL;
+    c->zrun = NULL;
+    c->scratch_id = NULL;
+    c->scratch_t = NULL;
+    for (a = 0; a < 3; a++) {
+        ec__free(ctx, c->cdiv[a]);
+        ec__free(ctx, c->cmod[a]);
+        c->cdiv[a] = c->cmod[a] = NULL;
+    }
     c->blk_t = c->blk_n = NULL;
     c->cell_t = c->cell_n = NULL;
     c->nzc = NULL;
 }
 
-static inline void set_bit(uint64_t *b, size_t i, int v)
+/* In-place 3x3x3 erosion (AND over the neighbourhood) of a dense byte
+ * grid of dims d, done separably: along x, then y, then z. Values outside
+ * the grid count as 1. line holds max(d) + 2 bytes. */
+static void erode3(uint8_t *g, const int32_t d[3], uint8_t *line)
 {
-    uint64_t m = (uint64_t)1 << (i & 63);
-    if (v) b[i >> 6] |= m;
-    else b[i >> 6] &= ~m;
+    int a;
+    for (a = 0; a < 3; a++) {
+        size_t st = a == 0 ? 1 : (a == 1 ? (size_t)d[0] : (size_t)d[0] * d[1]);
+        int32_t n = d[a], o1 = a == 0 ? 1 : 0, o2 = a == 2 ? 1 : 2;
+        int32_t p, q, i;
+        for (q = 0; q < d[o2 == 2 ? 2 : 1]; q++)
+            for (p = 0; p < d[o1]; p++) {
+                size_t base;
+                if (a == 0) base = (size_t)d[0] * ((size_t)p + (size_t)d[1] * q);
+                else if (a == 1) base = (size_t)p + (size_t)d[0] * d[1] * q;
+                else base = (size_t)p + (size_t)d[0] * q;
+                line[0] = 1;
+                line[n + 1] = 1;
+                for (i = 0; i < n; i++) line[i + 1] = g[base + st * (size_t)i];
+                for (i = 0; i < n; i++)
+                    g[base + st * (size_t)i] =
+                        (uint8_t)(line[i] & line[i + 1] & line[i + 2]);
+            }
+    }
+}
+
+static void fill_block(uint64_t *w, int32_t wpb, int32_t bits, int v)
+{
+    int32_t i;
+    for (i = 0; i < wpb; i++) {
+        int32_t n = bits - 64 * i;
+        w[i] = !v ? 0 : (n >= 64 ? ~(uint64_t)0 : (((uint64_t)1 << n) - 1));
+    }
+}
+
+/* Transparency bit of a real cell, or 1 outside the grid. */
+static int cell_clear(const ec_pyramid *pyr, const ec__class *c, int32_t x,
+                      int32_t y, int32_t z)
+{
+    if (x < 0 || y < 0 || z < 0 || x >= pyr->nc[0] || y >= pyr->nc[1] ||
+        z >= pyr->nc[2])
+        return 1;
+    return ec__cellbit(c, c->cell_t, pyr->nb[0], 0, pyr->leaf, x, y, z);
 }
 
 static void classify_cells(const ec_pyramid *pyr, const ec__tfmap *tf,
                            ec__class *c)
 {
     const ec_volume *vol = pyr->vol;
-    const int32_t *nc = pyr->nc, B = pyr->leaf;
-    const int32_t *nb = pyr->nb[0];
+    const int32_t *nc = pyr->nc, B = pyr->leaf, *nb = pyr->nb[0];
+    const int32_t bits = B * B * B, wpb = c->wpb;
     int32_t bi, bj, bk, i, j, k;
+    size_t b;
     /* cell transparency, a leaf block at a time */
     for (bk = 0; bk < nb[2]; bk++)
         for (bj = 0; bj < nb[1]; bj++)
             for (bi = 0; bi < nb[0]; bi++) {
-                size_t b = (size_t)bi + (size_t)nb[0] *
-                           ((size_t)bj + (size_t)nb[1] * bk);
-                const float *mm = pyr->mm + 2 * b;
-                int mode; /* 1 all clear, 0 all solid, 2 per cell */
-                int32_t i0 = bi * B, j0 = bj * B, k0 = bk * B;
-                int32_t i1 = i0 + B < nc[0] ? i0 + B : nc[0];
-                int32_t j1 = j0 + B < nc[1] ? j0 + B : nc[1];
-                int32_t k1 = k0 + B < nc[2] ? k0 + B : nc[2];
-                if (c->blk_t[b]) mode = 1;
-                else if (range_solid(tf, c->nzc, mm[0], mm[1])) mode = 0;
-                else mode = 2;
-                for (k = k0; k < k1; k++)
-                    for (j = j0; j < j1; j++)
-                        for (i = i0; i < i1; i++) {
-                            size_t ci = (size_t)i + (size_t)nc[0] *
-                                        ((size_t)j + (size_t)nc[1] * k);
-                            int v = mode;
-                            if (mode == 2) {
-                                float q[8], lo, hi;
-                                int t;
-                                ec__corners(vol, i, j, k, q);
-                                lo = hi = q[0];
-                                for (t = 1; t < 8; t++) {
-                                    lo = q[t] < lo ? q[t] : lo;
-                                    hi = q[t] > hi ? q[t] : hi;
-                                }
-                                v = range_clear(tf, c->nzc, lo, hi);
+                const float *mm;
+                uint64_t *w;
+                b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
+                mm = pyr->mm + 2 * b;
+                w = c->cell_t + b * (size_t)wpb;
+                if (c->blk_t[b]) {
+                    fill_block(w, wpb, bits, 1);
+                } else if (range_solid(tf, c, mm[0], mm[1])) {
+                    fill_block(w, wpb, bits, 0);
+                } else {
+                    int32_t i0 = bi * B, j0 = bj * B, k0 = bk * B;
+                    int32_t ei = nc[0] - i0 < B ? nc[0] - i0 : B;
+                    int32_t ej = nc[1] - j0 < B ? nc[1] - j0 : B;
+                    int32_t ek = nc[2] - k0 < B ? nc[2] - k0 : B;
+                    int32_t E = B + 1, *id = c->scratch_id;
+                    fill_block(w, wpb, bits, 0);
+                    /* run ids of the block's voxels [0, e] per axis */
+                    for (k = 0; k <= ek; k++)
+                        for (j = 0; j <= ej; j++)
+                            for (i = 0; i <= ei; i++)
+                                id[i + E * (j + E * k)] = value_run(
+                                    tf, c->zrun, c->margin,
+                                    ec__voxel(vol, i0 + i, j0 + j, k0 + k));
+                    for (k = 0; k < ek; k++)
+                        for (j = 0; j < ej; j++)
+                            for (i = 0; i < ei; i++) {
+                                const int32_t *q = id + i + E * (j + E * k);
+                                int32_t r0 = q[0];
+                                size_t bit;
+                                if (r0 == 0 || q[1] != r0 || q[E] != r0 ||
+                                    q[E + 1] != r0 || q[E * E] != r0 ||
+                                    q[E * E + 1] != r0 || q[E * E + E] != r0 ||
+                                    q[E * E + E + 1] != r0)
+                                    continue;
+                                bit = (size_t)i + (size_t)B *
+                                      ((size_t)j + (size_t)B * k);
+                                w[bit >> 6] |= (uint64_t)1 << (bit & 63);
                             }
-                            set_bit(c->cell_t, ci, v);
-                        }
+                }
             }
-    /* padded cell neighbourhood bits; cells outside the grid are clear */
-    for (k = -1; k <= nc[2]; k++)
-        for (j = -1; j <= nc[1]; j++)
-            for (i = -1; i <= nc[0]; i++) {
-                size_t pi = (size_t)(i + 1) + (size_t)c->pc[0] *
-                            ((size_t)(j + 1) + (size_t)c->pc[1] * (k + 1));
-                /* block shortcut: leaf block (padded) of this cell */
-                int32_t qb[3], cc[3], a, v = 1, di, dj, dk;
-                cc[0] = i; cc[1] = j; cc[2] = k;
-                for (a = 0; a < 3; a++)
-                    qb[a] = cc[a] < 0 ? -1 : (cc[a] >= nc[a] ? nb[a]
-                                                              : cc[a] / B);
-                /* a cell in (or padding next to) an NB block has clear
-                 * neighbours only if it is inside that block: cells of
-                 * block b have neighbours within blocks b-1..b+1 */
-                if (c->blk_n[(size_t)(qb[0] + 1) + (size_t)c->pb[0] *
-                             ((size_t)(qb[1] + 1) + (size_t)c->pb[1] *
-                              (qb[2] + 1))]) {
-                    set_bit(c->cell_n, pi, 1);
+    /* neighbourhood bits, a padded block at a time. A block with the NB
+     * bit has all cells set; a solid real block has none (each of its
+     * cells is itself opaque); others are computed cell by cell. */
+    for (bk = -1; bk <= nb[2]; bk++)
+        for (bj = -1; bj <= nb[1]; bj++)
+            for (bi = -1; bi <= nb[0]; bi++) {
+                size_t pbi = (size_t)(bi + 1) + (size_t)c->pb[0] *
+                             ((size_t)(bj + 1) + (size_t)c->pb[1] * (bk + 1));
+                uint64_t *w = c->cell_n + pbi * (size_t)wpb;
+                int real = bi >= 0 && bj >= 0 && bk >= 0 && bi < nb[0] &&
+                           bj < nb[1] && bk < nb[2];
+                if (c->blk_n[pbi]) {
+                    fill_block(w, wpb, bits, 1);
                     continue;
                 }
-                for (dk = -1; dk <= 1 && v; dk++)
-                    for (dj = -1; dj <= 1 && v; dj++)
-                        for (di = -1; di <= 1 && v; di++) {
-                            int32_t x = i + di, y = j + dj, z = k + dk;
-                            if (x < 0 || y < 0 || z < 0 || x >= nc[0] ||
-                                y >= nc[1] || z >= nc[2])
-                                continue;
-                            v = ec__bit(c->cell_t,
-                                        (size_t)x + (size_t)nc[0] *
-                                        ((size_t)y + (size_t)nc[1] * z));
-                        }
-                set_bit(c->cell_n, pi, v);
+                fill_block(w, wpb, bits, 0);
+                if (real) {
+                    b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
+                    {
+                        const uint64_t *t = c->cell_t + b * (size_t)wpb;
+                        int32_t q, any = 0;
+                        for (q = 0; q < wpb; q++) any |= t[q] != 0;
+                        if (!any) continue;
+                    }
+                }
+                {
+                    /* cell bits of the block and a one-cell border */
+                    const int32_t E = B + 2;
+                    uint8_t *t = c->scratch_t;
+                    int32_t x0 = bi * B - 1, y0 = bj * B - 1, z0 = bk * B - 1;
+                    for (k = 0; k < E; k++)
+                        for (j = 0; j < E; j++)
+                            for (i = 0; i < E; i++)
+                                t[i + E * (j + E * k)] = (uint8_t)cell_clear(
+                                    pyr, c, x0 + i, y0 + j, z0 + k);
+                    {
+                        int32_t dd[3];
+                        dd[0] = dd[1] = dd[2] = E;
+                        erode3(t, dd, c->scratch_line);
+                    }
+                    for (k = 1; k <= B; k++)
+                        for (j = 1; j <= B; j++)
+                            for (i = 1; i <= B; i++) {
+                                size_t bit;
+                                if (!t[i + E * (j + E * k)]) continue;
+                                bit = (size_t)(i - 1) + (size_t)B *
+                                      ((size_t)(j - 1) + (size_t)B * (k - 1));
+                                w[bit >> 6] |= (uint64_t)1 << (bit & 63);
+                            }
+                }
             }
 }
 
 void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c)
 {
-    int32_t l, i, j, k, di, dj, dk;
+    int32_t l, i, j, k;
     size_t b;
-    int32_t run = 0;
+    const int32_t *nb = pyr->nb[0];
     /* prefix count of non-zero opacities */
     c->nzc[0] = 0;
     for (i = 0; i < tf->m; i++)
         c->nzc[i + 1] = c->nzc[i] + (tf->table[4 * (size_t)i + 3] != 0.0f);
-    (void)run;
+    c->nzc[tf->m + 1] = c->nzc[tf->m];
+    {
+        int32_t id = 0;
+        for (i = 0; i < tf->m; i++) {
+            int zero = tf->table[4 * (size_t)i + 3] == 0.0f;
+            if (zero && (i == 0 || c->zrun[i - 1] == 0)) id++;
+            c->zrun[i] = zero ? id : 0;
+        }
+    }
     for (l = 0; l < pyr->n_levels; l++) {
         size_t n = (size_t)pyr->nb[l][0] * pyr->nb[l][1] * pyr->nb[l][2];
         for (b = 0; b < n; b++) {
             const float *mm = pyr->mm + 2 * (pyr->off[l] + b);
             c->blk_t[pyr->off[l] + b] =
-                (uint8_t)range_clear(tf, c->nzc, mm[0], mm[1]);
+                (uint8_t)range_clear(tf, c, mm[0], mm[1]);
         }
     }
     /* padded leaf neighbourhood: blocks outside the grid are clear */
-    {
-        const int32_t *nb = pyr->nb[0];
-        for (k = -1; k <= nb[2]; k++)
-            for (j = -1; j <= nb[1]; j++)
-                for (i = -1; i <= nb[0]; i++) {
-                    int v = 1;
-                    for (dk = -1; dk <= 1 && v; dk++)
-                        for (dj = -1; dj <= 1 && v; dj++)
-                            for (di = -1; di <= 1 && v; di++) {
-                                int32_t x = i + di, y = j + dj, z = k + dk;
-                                if (x < 0 || y < 0 || z < 0 || x >= nb[0] ||
-                                    y >= nb[1] || z >= nb[2])
-                                    continue;
-                                v = c->blk_t[(size_t)x + (size_t)nb[0] *
-                                             ((size_t)y + (size_t)nb[1] * z)];
-                            }
-                    c->blk_n[(size_t)(i + 1) + (size_t)c->pb[0] *
-                             ((size_t)(j + 1) + (size_t)c->pb[1] * (k + 1))] =
-                        (uint8_t)v;
-                }
-    }
+    for (k = -1; k <= nb[2]; k++)
+        for (j = -1; j <= nb[1]; j++)
+            for (i = -1; i <= nb[0]; i++) {
+                int v = 1;
+                if (i >= 0 && j >= 0 && k >= 0 && i < nb[0] && j < nb[1] &&
+                    k < nb[2])
+                    v = c->blk_t[(size_t)i + (size_t)nb[0] *
+                                 ((size_t)j + (size_t)nb[1] * k)];
+                c->blk_n[(size_t)(i + 1) + (size_t)c->pb[0] *
+                         ((size_t)(j + 1) + (size_t)c->pb[1] * (k + 1))] =
+                    (uint8_t)v;
+            }
+    erode3(c->blk_n, c->pb, c->scratch_line);
     if (c->cell_t) classify_cells(pyr, tf, c);
 }

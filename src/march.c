@@ -262,7 +262,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     const ec_volume *v = fr->vol;
     const ec_pyramid *p = fr->pyr;
     const int32_t B = fr->leaf;
-    const int32_t *nc = fr->nc, *nb = p->nb[0];
+    const int32_t *nb = p->nb[0];
     const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
     const uint64_t *ct = fr->cls ? fr->cls->cell_t : NULL;
     const unsigned skip = flags & (EC__M_BLOCKS | EC__M_CELLS);
@@ -284,31 +284,30 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         u[1] = coord(r, 1, t);
         u[2] = coord(r, 2, t);
         if (skip) {
+            const ec__class *cl = fr->cls;
             int32_t c[3];
-            int leaf_clear;
+            size_t b;
             c[0] = ec__cell(u[0], fr->n[0]);
             c[1] = ec__cell(u[1], fr->n[1]);
             c[2] = ec__cell(u[2], fr->n[2]);
-            if ((flags & EC__M_CELLS) &&
-                !ec__bit(ct, (size_t)c[0] + (size_t)nc[0] *
-                                 ((size_t)c[1] + (size_t)nc[1] * c[2]))) {
-                /* opaque cell: its leaf block is opaque too */
-                if ((flags & EC__M_DBLOCK) && o->k_dblock < 0) o->k_dblock = k;
-            } else {
-                leaf_clear = bt[(size_t)(c[0] / B) + (size_t)nb[0] *
-                                ((size_t)(c[1] / B) + (size_t)nb[1] *
-                                 (size_t)(c[2] / B))];
-                if (leaf_clear && (flags & EC__M_BLOCKS)) {
-                    k = jump_blocks(fr, r, k, c);
-                    continue;
-                }
-                if (flags & EC__M_CELLS) {
-                    /* transparent cell inside an opaque leaf */
+            b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
+                ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
+                 (size_t)cl->cdiv[2][c[2] + 1]);
+            if (bt[b] && (flags & EC__M_BLOCKS)) {
+                k = jump_blocks(fr, r, k, c);
+                continue;
+            }
+            if (flags & EC__M_CELLS) {
+                size_t bit = (size_t)cl->cmod[0][c[0] + 1] + (size_t)B *
+                             ((size_t)cl->cmod[1][c[1] + 1] + (size_t)B *
+                              (size_t)cl->cmod[2][c[2] + 1]);
+                if (ec__bit(ct + b * (size_t)cl->wpb, bit)) {
                     k = jump_box(fr, r, k, c, c);
                     continue;
                 }
-                if ((flags & EC__M_DBLOCK) && o->k_dblock < 0) o->k_dblock = k;
             }
+            if ((flags & EC__M_DBLOCK) && o->k_dblock < 0 && !bt[b])
+                o->k_dblock = k;
         }
         if (o->s == INFINITY) o->s = t;
         samples++;
@@ -347,9 +346,9 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
  * cube q covering u in [q*size, (q+1)*size], q in [-1, dims], from t0 up
  * to cap; returns the t at which it first enters a cube whose flag is 0,
  * or cap if none before cap (cubes outside the padded grid count as 1). */
-static double dda(const ec__ray *r, double t0, double cap, double size,
-                  const int32_t dims[3], const uint8_t *bytes,
-                  const uint64_t *bits)
+static double dda(const ec__frame *fr, const ec__ray *r, double t0,
+                  double cap, double size, const int32_t dims[3],
+                  const uint8_t *bytes)
 {
     double tin = t0, tout = cap, t;
     int32_t q[3], pd[3];
@@ -383,7 +382,9 @@ static double dda(const ec__ray *r, double t0, double cap, double size,
     for (;;) {
         size_t idx = (size_t)(q[0] + 1) + (size_t)pd[0] *
                      ((size_t)(q[1] + 1) + (size_t)pd[1] * (size_t)(q[2] + 1));
-        int flag = bytes ? bytes[idx] : ec__bit(bits, idx);
+        int flag = bytes ? bytes[idx]
+                         : ec__cellbit(fr->cls, fr->cls->cell_n, fr->cls->pb, 1,
+                                       fr->leaf, q[0], q[1], q[2]);
         double tn = 1e300;
         int an = -1;
         if (!flag) return t;
@@ -406,11 +407,11 @@ void ec__corridors(const ec__frame *fr, const ec__ray *r, double *dv,
                    double *db)
 {
     const ec__class *c = fr->cls;
-    double b = dda(r, 0.0, fr->t_cap_b, (double)fr->leaf, fr->pyr->nb[0],
-                   c->blk_n, NULL);
+    double b = dda(fr, r, 0.0, fr->t_cap_b, (double)fr->leaf, fr->pyr->nb[0],
+                   c->blk_n);
     double w = b;
     if (b < fr->t_cap_v)
-        w = dda(r, b, fr->t_cap_v, 1.0, fr->nc, NULL, c->cell_n);
+        w = dda(fr, r, b, fr->t_cap_v, 1.0, fr->nc, NULL);
     *db = b;
     *dv = w;
 }

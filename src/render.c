@@ -200,7 +200,7 @@ const float *ec_render_output(const ec_render *r, uint32_t which)
 ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
 {
     float *raw, *tab, *tmp;
-    int32_t *nzc;
+    int32_t *nzc, *zrun;
     size_t n;
     if (!r) return EC_EINVAL;
     if (!tf) return R_FAIL(r, EC_EINVAL, "set_tf: tf is NULL");
@@ -209,7 +209,9 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     tab = (float *)ec__calloc(r->ctx, n, sizeof(float));
     tmp = (float *)ec__calloc(r->ctx, n, sizeof(float));
     nzc = (int32_t *)ec__calloc(r->ctx, (size_t)tf->m + 2, sizeof(int32_t));
-    if (!raw || !tab || !tmp || !nzc) {
+    zrun = (int32_t *)ec__calloc(r->ctx, (size_t)tf->m, sizeof(int32_t));
+    if (!raw || !tab || !tmp || !nzc || !zrun) {
+        ec__free(r->ctx, zrun);
         ec__free(r->ctx, raw);
         ec__free(r->ctx, tab);
         ec__free(r->ctx, tmp);
@@ -221,6 +223,8 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     ec__free(r->ctx, r->tf_table);
     ec__free(r->ctx, r->tf_tmp);
     ec__free(r->ctx, r->cls.nzc);
+    ec__free(r->ctx, r->cls.zrun);
+    r->cls.zrun = zrun;
     r->tf_raw = raw;
     r->tf_table = tab;
     r->tf_tmp = tmp;

@@ -13,22 +13,50 @@
  * the neighbour ray stays below 1 - EC_ETA cells (or leaf blocks). */
 #define EC_ETA 0.25
 
-/* Classification of the current TF, owned by the renderer. */
+/* Classification of the current TF, owned by the renderer.
+ * Cell bits are stored block-major: the B^3 cells of leaf block b occupy
+ * wpb words from b*wpb, cell (lx,ly,lz) of the block at bit
+ * lx + B*(ly + B*lz). Whole blocks are then set with a word store, and a
+ * sample's cell bit sits next to its block's other cells. */
 typedef struct ec__class {
     uint8_t *blk_t;        /* per block of every pyramid level: transparent */
     uint8_t *blk_n;        /* padded leaf grid: block and its 26 neighbours
                               transparent */
     int32_t pb[3];         /* padded leaf grid dims: nb + 2 */
-    uint64_t *cell_t;      /* bit per cell: transparent (NULL if unused) */
-    uint64_t *cell_n;      /* bit per padded cell: cell and 26 neighbours
-                              transparent */
-    int32_t pc[3];         /* padded cell grid dims: nc + 2 */
-    int32_t *nzc;          /* prefix count of non-zero opacity entries, m+1 */
+    int32_t wpb;           /* 64-bit words a block of cell bits */
+    uint64_t *cell_t;      /* cells: transparent (NULL if unused) */
+    uint64_t *cell_n;      /* padded blocks of cells: cell and its 26
+                              neighbours transparent */
+    int32_t *cdiv[3];      /* per axis, cell c in [-1, nc]: [c+1] = block
+                              floor(c/B) */
+    int32_t *cmod[3];      /* [c+1] = c - B*floor(c/B) */
+    int32_t *nzc;          /* prefix count of non-zero opacity entries, m+2 */
+    int32_t *zrun;         /* per entry: id (>= 1) of its run of zero
+                              opacities, 0 where non-zero; m entries */
+    float margin;          /* widening of every scalar range (see classify.c) */
+    int32_t *scratch_id;   /* (B+1)^3 run ids of one block's voxels */
+    uint8_t *scratch_t;    /* (B+2)^3 cell bits around one block */
+    uint8_t *scratch_line; /* one grid line for the separable erosion */
 } ec__class;
 
 static inline int ec__bit(const uint64_t *b, size_t i)
 {
     return (int)((b[i >> 6] >> (i & 63)) & 1u);
+}
+
+/* Bit of cell c (each axis in [-1, nc]) in a block-major array over the
+ * padded (pad = 1) or real (pad = 0) block grid with dims bd. */
+static inline int ec__cellbit(const ec__class *cl, const uint64_t *bits,
+                              const int32_t bd[3], int pad, int32_t B,
+                              int32_t x, int32_t y, int32_t z)
+{
+    size_t b = (size_t)(cl->cdiv[0][x + 1] + pad) + (size_t)bd[0] *
+               ((size_t)(cl->cdiv[1][y + 1] + pad) + (size_t)bd[1] *
+                (size_t)(cl->cdiv[2][z + 1] + pad));
+    size_t bit = (size_t)cl->cmod[0][x + 1] + (size_t)B *
+                 ((size_t)cl->cmod[1][y + 1] + (size_t)B *
+                  (size_t)cl->cmod[2][z + 1]);
+    return ec__bit(bits + b * (size_t)cl->wpb, bit);
 }
 
 /* Everything a worker needs for one frame; read-only while workers run. */
