@@ -76,47 +76,72 @@ static inline int32_t ec__cell(float u, int32_t n)
 
 #define EC__LERP(a, b, f) ((a) + (f) * ((b) - (a)))
 
-/* The 8 corners of cell (i, j, k) as floats: c[x + 2y + 4z]. */
-static inline void ec__corners(const ec_volume *v, int32_t i, int32_t j,
-                               int32_t k, float c[8])
+#if defined(__GNUC__)
+#define EC_INLINE static inline __attribute__((always_inline))
+#else
+#define EC_INLINE static inline
+#endif
+
+/* The 8 corners of cell (i, j, k) as floats: c[x + 2y + 4z]. type is
+ * v->type, passed separately so that a caller with a constant type gets a
+ * loop specialized for it. */
+EC_INLINE void ec__corners_ty(const ec_volume *v, int32_t type, int32_t i,
+                              int32_t j, int32_t k, float c[8])
 {
     const unsigned char *p = v->data + (size_t)i * v->elem +
                              (size_t)j * v->row + (size_t)k * v->slice;
-    size_t dx = v->elem, dy = v->row, dz = v->slice;
-    size_t off[8];
-    int q;
-    off[0] = 0; off[1] = dx; off[2] = dy; off[3] = dx + dy;
-    off[4] = dz; off[5] = dz + dx; off[6] = dz + dy; off[7] = dz + dx + dy;
-    switch (v->type) {
+    const size_t dx = v->elem, dy = v->row, dz = v->slice;
+    const unsigned char *q0 = p, *q1 = p + dy, *q2 = p + dz, *q3 = p + dz + dy;
+    switch (type) {
     case EC_U8:
-        for (q = 0; q < 8; q++) c[q] = (float)p[off[q]];
+        c[0] = (float)q0[0]; c[1] = (float)q0[1];
+        c[2] = (float)q1[0]; c[3] = (float)q1[1];
+        c[4] = (float)q2[0]; c[5] = (float)q2[1];
+        c[6] = (float)q3[0]; c[7] = (float)q3[1];
         break;
-    case EC_U16:
-        for (q = 0; q < 8; q++) {
-            uint16_t x; ec_memcpy(&x, p + off[q], 2); c[q] = (float)x;
-        }
-        break;
-    case EC_I16:
-        for (q = 0; q < 8; q++) {
-            int16_t x; ec_memcpy(&x, p + off[q], 2); c[q] = (float)x;
-        }
-        break;
-    default:
-        for (q = 0; q < 8; q++) ec_memcpy(&c[q], p + off[q], 4);
+    case EC_U16: {
+        uint16_t x[8];
+        ec_memcpy(x + 0, q0, 4); ec_memcpy(x + 2, q1, 4);
+        ec_memcpy(x + 4, q2, 4); ec_memcpy(x + 6, q3, 4);
+        c[0] = (float)x[0]; c[1] = (float)x[1]; c[2] = (float)x[2];
+        c[3] = (float)x[3]; c[4] = (float)x[4]; c[5] = (float)x[5];
+        c[6] = (float)x[6]; c[7] = (float)x[7];
         break;
     }
+    case EC_I16: {
+        int16_t x[8];
+        ec_memcpy(x + 0, q0, 4); ec_memcpy(x + 2, q1, 4);
+        ec_memcpy(x + 4, q2, 4); ec_memcpy(x + 6, q3, 4);
+        c[0] = (float)x[0]; c[1] = (float)x[1]; c[2] = (float)x[2];
+        c[3] = (float)x[3]; c[4] = (float)x[4]; c[5] = (float)x[5];
+        c[6] = (float)x[6]; c[7] = (float)x[7];
+        break;
+    }
+    default:
+        ec_memcpy(c + 0, q0, 8); ec_memcpy(c + 2, q1, 8);
+        ec_memcpy(c + 4, q2, 8); ec_memcpy(c + 6, q3, 8);
+        break;
+    }
+    (void)dx;
+}
+
+static inline void ec__corners(const ec_volume *v, int32_t i, int32_t j,
+                               int32_t k, float c[8])
+{
+    ec__corners_ty(v, v->type, i, j, k, c);
 }
 
 /* SPEC 1 trilinear interpolation at a domain point (each 0 <= u <= n-1):
  * a + f*(b - a), x, then y, then z. The one definition every method uses. */
-static inline float ec__sample(const ec_volume *v, float ux, float uy, float uz)
+EC_INLINE float ec__sample_ty(const ec_volume *v, int32_t type, float ux,
+                              float uy, float uz)
 {
     int32_t i = ec__cell(ux, v->n[0]);
     int32_t j = ec__cell(uy, v->n[1]);
     int32_t k = ec__cell(uz, v->n[2]);
     float fx = ux - (float)i, fy = uy - (float)j, fz = uz - (float)k;
     float c[8], x00, x10, x01, x11, y0, y1;
-    ec__corners(v, i, j, k, c);
+    ec__corners_ty(v, type, i, j, k, c);
     x00 = EC__LERP(c[0], c[1], fx);
     x10 = EC__LERP(c[2], c[3], fx);
     x01 = EC__LERP(c[4], c[5], fx);
@@ -124,6 +149,11 @@ static inline float ec__sample(const ec_volume *v, float ux, float uy, float uz)
     y0 = EC__LERP(x00, x10, fy);
     y1 = EC__LERP(x01, x11, fy);
     return EC__LERP(y0, y1, fz);
+}
+
+static inline float ec__sample(const ec_volume *v, float ux, float uy, float uz)
+{
+    return ec__sample_ty(v, v->type, ux, uy, uz);
 }
 
 /* SPEC 1 trilinear interpolation at voxel coordinate u, which must lie in

@@ -18,9 +18,26 @@
 
 /* ------------------------------------------------------------ shading */
 
-void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
-                      const float d[3], float t, const float rgb[3],
-                      float out[3])
+/* c^e for e >= 0: by squaring when e is a small integer (exact same
+ * operations for every method and thread), else powf. */
+static inline float spec_pow(float c, float e)
+{
+    if (e == (float)(int32_t)e && e <= 256.0f) {
+        int32_t n = (int32_t)e;
+        float r = 1.0f, b = c;
+        while (n) {
+            if (n & 1) r *= b;
+            n >>= 1;
+            if (n) b *= b;
+        }
+        return r;
+    }
+    return ec_powf(c, e);
+}
+
+EC_INLINE void shade_ty(const ec_volume *v, int32_t type, const ec__shade *sh,
+                        const float u[3], const float d[3], float t,
+                        const float rgb[3], float out[3])
 {
     float g[3], gg, c, f;
     int a;
@@ -39,18 +56,16 @@ void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
         q[a] = u[a] - 1.0f;
         if (p[a] > hi) p[a] = hi;
         if (q[a] < 0.0f) q[a] = 0.0f;
-        g[a] = (ec__sample(v, p[0], p[1], p[2]) -
-                ec__sample(v, q[0], q[1], q[2])) / (2.0f * v->s[a]);
+        g[a] = (ec__sample_ty(v, type, p[0], p[1], p[2]) -
+                ec__sample_ty(v, type, q[0], q[1], q[2])) / (2.0f * v->s[a]);
     }
     gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
     if (gg > 0.0f) {
-        float gl = ec_sqrtf(gg);
+        float gl = ec_sqrtf(gg), spec;
         c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
         f = sh->ka + sh->kd * c;
-        {
-            float spec = sh->ks * ec_powf(c, sh->shininess);
-            for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
-        }
+        spec = sh->ks * spec_pow(c, sh->shininess);
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
     } else {
         f = sh->ka + sh->kd;
         for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
@@ -59,6 +74,13 @@ void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
         float att = 1.0f / (1.0f + sh->k1 * t + sh->k2 * t * t);
         for (a = 0; a < 3; a++) out[a] *= att;
     }
+}
+
+void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
+                      const float d[3], float t, const float rgb[3],
+                      float out[3])
+{
+    shade_ty(v, v->type, sh, u, d, t, rgb, out);
 }
 
 /* -------------------------------------------------------------- rays */
@@ -256,8 +278,9 @@ static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
 
 /* -------------------------------------------------------------- march */
 
-void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
-               unsigned flags, ec__ray_out *o)
+EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
+                        int32_t k_start, unsigned flags, ec__ray_out *o,
+                        const int32_t type)
 {
     const ec_volume *v = fr->vol;
     const ec_pyramid *p = fr->pyr;
@@ -311,7 +334,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         }
         if (o->s == INFINITY) o->s = t;
         samples++;
-        val = ec__sample(v, u[0], u[1], u[2]);
+        val = ec__sample_ty(v, type, u[0], u[1], u[2]);
         ec__tf_eval(&fr->tf, val, c4);
         if (c4[3] == 0.0f) {
             k++;
@@ -325,7 +348,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
                 break;
             }
         }
-        ec__shade_sample(v, &fr->shade, u, r->d, t, c4, rgb);
+        shade_ty(v, type, &fr->shade, u, r->d, t, c4, rgb);
         ec__composite(acc, c4[3], rgb);
         if (acc[3] >= a_stop) {
             o->k_stop = k + 1;
@@ -338,6 +361,39 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     o->rgba[2] = acc[2];
     o->rgba[3] = acc[3];
     o->samples = samples;
+}
+
+static void march_u8(const ec__frame *fr, const ec__ray *r, int32_t k,
+                     unsigned flags, ec__ray_out *o)
+{
+    march_ty(fr, r, k, flags, o, EC_U8);
+}
+static void march_u16(const ec__frame *fr, const ec__ray *r, int32_t k,
+                      unsigned flags, ec__ray_out *o)
+{
+    march_ty(fr, r, k, flags, o, EC_U16);
+}
+static void march_i16(const ec__frame *fr, const ec__ray *r, int32_t k,
+                      unsigned flags, ec__ray_out *o)
+{
+    march_ty(fr, r, k, flags, o, EC_I16);
+}
+static void march_f32(const ec__frame *fr, const ec__ray *r, int32_t k,
+                      unsigned flags, ec__ray_out *o)
+{
+    march_ty(fr, r, k, flags, o, EC_F32);
+}
+
+/* One loop, specialized per scalar type. */
+void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
+               unsigned flags, ec__ray_out *o)
+{
+    switch (fr->vol->type) {
+    case EC_U8: march_u8(fr, r, k_start, flags, o); break;
+    case EC_U16: march_u16(fr, r, k_start, flags, o); break;
+    case EC_I16: march_i16(fr, r, k_start, flags, o); break;
+    default: march_f32(fr, r, k_start, flags, o); break;
+    }
 }
 
 /* ---------------------------------------------------------- corridors */
