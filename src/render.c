@@ -394,7 +394,14 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
                 float dn[3];
                 double su, lv, lb;
                 ec__camera_dir(&fr->cam, nx[q], ny[q], dn);
-                su = sin_between(ray.d, dn) * (1.0 + 1e-5) + 1e-6;
+                /* distance from R'(t) to the half-line R_i: t sin(alpha)
+                 * when the nearest point is ahead of the eye (alpha <= 90
+                 * degrees), else t itself */
+                if ((double)ray.d[0] * dn[0] + (double)ray.d[1] * dn[1] +
+                        (double)ray.d[2] * dn[2] > 0.0)
+                    su = sin_between(ray.d, dn) * (1.0 + 1e-5) + 1e-6;
+                else
+                    su = 1.0;
                 lv = bv / su;
                 lb = bb / su;
                 if ((double)fr->dv[j] < lv) lv = fr->dv[j];
