@@ -1,0 +1,307 @@
+#!/bin/sh
+# SPDX-License-Identifier: MIT
+#
+# Tests of the endocast-render command line (run by `make check`, or
+# `sh tests/cli_test.sh BUILD_DIR`). Generates a small bronchus phantom in a
+# temporary directory and checks: PNG and EXR output, a 3-frame fly-through
+# with --stats (JSON shape), per-level images, that progressive and brute
+# force write identical images (cmp, and --compare), and that bad input
+# gives a non-zero exit with a message on stderr instead of a crash.
+# Prints "cli: N passed, M failed" and exits non-zero if any test failed.
+
+B=${1:-build}
+R="$B/endocast-render"
+P="$B/endocast-phantom"
+pass=0
+fail=0
+skip=0
+
+ok() {
+    pass=$((pass + 1))
+    [ -z "$CLI_VERBOSE" ] || echo "ok: $1"
+}
+bad() {
+    fail=$((fail + 1))
+    echo "FAIL: $1" >&2
+    if [ -s "$T/err" ]; then sed 's/^/    stderr: /' "$T/err" >&2; fi
+}
+finish() {
+    if [ "$skip" -gt 0 ]; then echo "cli: $skip skipped"; fi
+    echo "cli: $pass passed, $fail failed"
+    [ "$fail" -eq 0 ]
+    exit $?
+}
+
+T=$(mktemp -d "${TMPDIR:-/tmp}/endocast-cli.XXXXXX") || {
+    echo "cli: mktemp failed" >&2
+    echo "cli: 0 passed, 1 failed"
+    exit 1
+}
+trap 'rm -rf "$T"' EXIT
+trap 'exit 1' INT TERM
+
+if [ ! -x "$R" ] || [ ! -x "$P" ]; then
+    echo "cli: $R or $P not built" >&2
+    fail=1
+    finish
+fi
+
+# --- phantom ------------------------------------------------------------
+if "$P" bronchus "$T" --small >"$T/out" 2>"$T/err"; then
+    :
+else
+    echo "cli: endocast-phantom --small failed, using the full-size phantom"
+    "$P" bronchus "$T" >"$T/out" 2>"$T/err" || {
+        bad "endocast-phantom bronchus"
+        finish
+    }
+fi
+V="$T/bronchus.nrrd"
+TF="$T/bronchus.tf"
+PATHF="$T/bronchus.path"
+for f in "$V" "$TF" "$PATHF"; do
+    [ -f "$f" ] || { bad "phantom file $f missing"; finish; }
+done
+
+# Camera k of the path as --eye/--dir/--up arguments.
+cam=$(awk -v want=1 '
+    { sub(/#.*/, "") }
+    NF == 9 { if (n++ == want) {
+        printf "--eye %s,%s,%s --dir %s,%s,%s --up %s,%s,%s\n",
+               $1, $2, $3, $4, $5, $6, $7, $8, $9; exit } }' "$PATHF")
+ncams=$(awk '{ sub(/#.*/, "") } NF == 9 { n++ } END { print n + 0 }' "$PATHF")
+[ -n "$cam" ] || cam="--eye 0,0,0"
+BASE="--volume $V --tf $TF --size 48x40"
+
+# run NAME CMD...: the command must succeed.
+run() {
+    name=$1
+    shift
+    if "$@" >"$T/out" 2>"$T/err"; then ok "$name"; return 0; fi
+    bad "$name (exit $?)"
+    return 1
+}
+
+# fails NAME CODE CMD...: the command must exit with CODE (1 run time,
+# 2 usage) and print "endocast-render: ..." on stderr.
+fails() {
+    name=$1
+    want=$2
+    shift 2
+    "$@" >"$T/out" 2>"$T/err"
+    rc=$?
+    if [ "$rc" -ne "$want" ]; then
+        bad "$name: exit $rc, expected $want"
+    elif ! grep -q '^endocast-render: ' "$T/err"; then
+        bad "$name: no message on stderr"
+    else
+        ok "$name"
+    fi
+}
+
+is_png() {
+    [ -s "$1" ] && [ "$(od -An -tx1 -N4 "$1" | tr -d ' \n')" = "89504e47" ]
+}
+
+# --- basics -------------------------------------------------------------
+if run "--help" "$R" --help; then
+    grep -q -- '--volume' "$T/out" || bad "--help text"
+fi
+run "--version" "$R" --version
+have_exr=0
+grep -q 'exr on' "$T/out" && have_exr=1
+
+# shellcheck disable=SC2086 # $BASE and $cam are split on purpose
+if run "PNG frame" "$R" $BASE $cam --out "$T/a.png"; then
+    if is_png "$T/a.png"; then ok "PNG signature"; else bad "PNG signature"; fi
+    grep -q 'endocast-render: 1 frame 48x40 progressive' "$T/out" ||
+        bad "summary line: $(cat "$T/out")"
+fi
+
+# shellcheck disable=SC2086
+run "default camera" "$R" $BASE --out "$T/default.png" --quiet
+[ ! -s "$T/out" ] || bad "--quiet printed on stdout"
+
+if [ "$have_exr" -eq 1 ]; then
+    # shellcheck disable=SC2086
+    if run "EXR frame" "$R" $BASE $cam --out "$T/a.exr" --depth "$T/z.png"; then
+        if [ "$(od -An -tx1 -N4 "$T/a.exr" | tr -d ' \n')" = "762f3101" ]; then
+            ok "EXR magic"
+        else
+            bad "EXR magic"
+        fi
+        if is_png "$T/z.png"; then ok "depth PNG"; else bad "depth PNG"; fi
+    fi
+else
+    echo "cli: EXR writer not built, EXR test skipped"
+    skip=$((skip + 1))
+fi
+
+# --- fly-through with stats --------------------------------------------
+if [ "$ncams" -ge 3 ]; then
+    # shellcheck disable=SC2086
+    if run "3-frame path" "$R" $BASE --path "$PATHF" --frames 3 \
+        --out "$T/fly.png" --stats "$T/s.json" --levels "$T/lv"; then
+        for i in 0000 0001 0002; do
+            is_png "$T/fly_$i.png" || bad "frame fly_$i.png missing"
+            is_png "$T/lv_${i}_L0.png" || bad "level image lv_${i}_L0.png"
+        done
+        [ ! -e "$T/fly_0003.png" ] || bad "a 4th frame was written"
+        # The last level has interval 1.
+        nl=$(ls "$T"/lv_0000_L*.png 2>/dev/null | wc -l)
+        [ "$nl" -ge 2 ] || bad "progressive ns 4 wrote $nl level images"
+        if awk '
+            { text = text $0 "\n" }
+            END {
+                if (text !~ /^[ \t\n]*\{/) exit 1
+                if (text !~ /"frames"[ \t\n]*:[ \t\n]*\[/) exit 1
+                n = split(text, parts, /"levels"[ \t\n]*:[ \t\n]*\[/)
+                if (n - 1 != 3) exit 1
+                for (k = 2; k <= n; k++) {
+                    seg = parts[k]
+                    if (seg !~ /"interval"[ \t\n]*:[ \t\n]*[0-9]+/) exit 1
+                    if (seg !~ /"rays"[ \t\n]*:[ \t\n]*[0-9]+/) exit 1
+                    if (seg !~ /"samples"[ \t\n]*:[ \t\n]*[0-9]+/) exit 1
+                    if (seg !~ /"skipped"[ \t\n]*:[ \t\n]*[0-9]+/) exit 1
+                    if (seg !~ /"ms"[ \t\n]*:[ \t\n]*[0-9]+\.[0-9]+/) exit 1
+                }
+                m = split(parts[1], q, /"ms"[ \t\n]*:[ \t\n]*[0-9]/)
+                if (m < 2) exit 1
+                if (text ~ /nan|inf/) exit 1
+                if (gsub(/\{/, "{", text) != gsub(/\}/, "}", text)) exit 1
+                if (gsub(/\[/, "[", text) != gsub(/\]/, "]", text)) exit 1
+            }' "$T/s.json"; then
+            ok "stats JSON shape"
+        else
+            bad "stats JSON shape: $(head -c 400 "$T/s.json")"
+        fi
+        if command -v python3 >/dev/null 2>&1; then
+            if python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+assert len(d["frames"]) == 3
+for f in d["frames"]:
+    assert f["ms"] >= 0 and f["levels"][-1]["interval"] == 1
+    for l in f["levels"]:
+        assert set(("interval","rays","samples","skipped","ms")) <= set(l)
+' "$T/s.json" 2>"$T/err"; then ok "stats JSON parses"; else bad "stats JSON parses"; fi
+        fi
+    fi
+else
+    echo "cli: path has $ncams cameras, 3-frame test skipped"
+    skip=$((skip + 1))
+fi
+
+# --- lossless: progressive vs brute -------------------------------------
+# shellcheck disable=SC2086
+run "brute frame" "$R" $BASE $cam --method brute --out "$T/brute.png" &&
+    run "block frame" "$R" $BASE $cam --method block --out "$T/block.png" &&
+    run "ideal frame" "$R" $BASE $cam --method ideal --out "$T/ideal.png" &&
+    run "ns 16 frame" "$R" $BASE $cam --ns 16 --out "$T/ns16.png" &&
+    run "2 threads frame" "$R" $BASE $cam --threads 2 --out "$T/thr.png" && {
+    for m in brute block ideal ns16 thr; do
+        if cmp -s "$T/a.png" "$T/$m.png"; then
+            ok "progressive == $m (cmp)"
+        else
+            bad "progressive and $m PNGs differ"
+        fi
+    done
+}
+# shellcheck disable=SC2086
+if run "--compare brute" "$R" $BASE --path "$PATHF" --frames 2 \
+    --compare brute --repeat 2; then
+    if grep -Eq 'brute [0-9.]+ ms, [0-9.]+x (faster|slower)\).*images identical: yes$' "$T/out"; then
+        ok "--compare reports identical images"
+    else
+        bad "--compare summary: $(cat "$T/out")"
+    fi
+fi
+
+# Raw input: cut the attached data out of the NRRD when it is raw encoded.
+hdr=$(awk '/^$/ { exit } { print }' "$V" 2>/dev/null)
+if echo "$hdr" | grep -q '^encoding: *raw' &&
+   ! echo "$hdr" | grep -q '^data file'; then
+    sizes=$(echo "$hdr" | sed -n 's/^sizes: *//p')
+    ntype=$(echo "$hdr" | sed -n 's/^type: *//p')
+    case "$ntype" in
+    uchar | "unsigned char" | uint8 | uint8_t) rt=u8; es=1 ;;
+    ushort | "unsigned short" | uint16 | uint16_t) rt=u16; es=2 ;;
+    short | int16 | int16_t | "signed short") rt=i16; es=2 ;;
+    float) rt=f32; es=4 ;;
+    *) rt= ;;
+    esac
+    if [ -n "$rt" ] && [ -n "$sizes" ]; then
+        set -- $sizes
+        bytes=$(($1 * $2 * $3 * es))
+        tail -c "$bytes" "$V" >"$T/v.raw"
+        run "raw volume" "$R" --volume "$T/v.raw" --dims "$1,$2,$3" \
+            --type "$rt" --spacing 1,1,1 --tf "$TF" --size 16x16 \
+            --out "$T/raw.png"
+        fails "raw volume, wrong dims" 1 "$R" --volume "$T/v.raw" \
+            --dims "$1,$2,$(($3 + 1))" --type "$rt" --tf "$TF"
+    fi
+else
+    echo "cli: phantom NRRD not raw-attached, raw test skipped"
+    skip=$((skip + 1))
+fi
+
+# --- errors -------------------------------------------------------------
+printf '100 1 1 1 0.5\n50 1 1 1 0.5\n' >"$T/unsorted.tf"
+printf '0 0 0 0 0\n' >"$T/one.tf"
+printf 'not a volume\n' >"$T/bad.nrrd"
+printf '# nothing\n' >"$T/empty.path"
+
+fails "missing --volume file" 1 "$R" --volume "$T/nope.nrrd" --tf "$TF"
+fails "missing --tf file" 1 "$R" --volume "$V" --tf "$T/nope.tf"
+fails "malformed NRRD" 1 "$R" --volume "$T/bad.nrrd" --tf "$TF"
+fails "unsorted TF" 1 "$R" --volume "$V" --tf "$T/unsorted.tf"
+fails "one-node TF" 1 "$R" --volume "$V" --tf "$T/one.tf"
+fails "missing path file" 1 "$R" --volume "$V" --tf "$TF" --path "$T/nope"
+fails "empty path" 1 "$R" --volume "$V" --tf "$TF" --path "$T/empty.path"
+fails "--frames beyond the path" 1 "$R" --volume "$V" --tf "$TF" \
+    --path "$PATHF" --frames $((ncams + 1))
+fails "unwritable --out" 1 "$R" --volume "$V" --tf "$TF" --size 8x8 \
+    --out "$T/no/such/dir/x.png"
+fails "parallel --dir/--up" 1 "$R" --volume "$V" --tf "$TF" --size 8x8 \
+    --dir 0,1,0 --up 0,2,0
+fails "zero --dir" 1 "$R" --volume "$V" --tf "$TF" --size 8x8 --dir 0,0,0
+
+fails "no arguments" 2 "$R"
+fails "no --tf" 2 "$R" --volume "$V"
+fails "--size 0x5" 2 "$R" --volume "$V" --tf "$TF" --size 0x5
+fails "--size 5" 2 "$R" --volume "$V" --tf "$TF" --size 5
+fails "--size 5x5x" 2 "$R" --volume "$V" --tf "$TF" --size 5x5x
+fails "--fov 180" 2 "$R" --volume "$V" --tf "$TF" --fov 180
+fails "--fov 0" 2 "$R" --volume "$V" --tf "$TF" --fov 0
+fails "--fov nan" 2 "$R" --volume "$V" --tf "$TF" --fov nan
+fails "--fov 90x" 2 "$R" --volume "$V" --tf "$TF" --fov 90x
+fails "--method foo" 2 "$R" --volume "$V" --tf "$TF" --method foo
+fails "--compare foo" 2 "$R" --volume "$V" --tf "$TF" --compare foo
+fails "--ns 3" 2 "$R" --volume "$V" --tf "$TF" --ns 3
+fails "--ns 2048" 2 "$R" --volume "$V" --tf "$TF" --ns 2048
+fails "--ns 0" 2 "$R" --volume "$V" --tf "$TF" --ns 0
+fails "--step -1" 2 "$R" --volume "$V" --tf "$TF" --step -1
+fails "--ert 1" 2 "$R" --volume "$V" --tf "$TF" --ert 1
+fails "--shade maybe" 2 "$R" --volume "$V" --tf "$TF" --shade maybe
+fails "--leaf 1" 2 "$R" --volume "$V" --tf "$TF" --leaf 1
+fails "--threads 0" 2 "$R" --volume "$V" --tf "$TF" --threads 0
+fails "--repeat 0" 2 "$R" --volume "$V" --tf "$TF" --repeat 0
+fails "--frames 0" 2 "$R" --volume "$V" --tf "$TF" --path "$PATHF" --frames 0
+fails "--frames without --path" 2 "$R" --volume "$V" --tf "$TF" --frames 2
+fails "--eye 1,2" 2 "$R" --volume "$V" --tf "$TF" --eye 1,2
+fails "--eye 1,2,3,4" 2 "$R" --volume "$V" --tf "$TF" --eye 1,2,3,4
+fails "--eye 1,,3" 2 "$R" --volume "$V" --tf "$TF" --eye 1,,3
+fails "--dir inf,0,0" 2 "$R" --volume "$V" --tf "$TF" --dir inf,0,0
+fails "--out x.jpg" 2 "$R" --volume "$V" --tf "$TF" --out "$T/x.jpg"
+fails "--depth x.exr" 2 "$R" --volume "$V" --tf "$TF" --depth "$T/x.exr"
+fails "raw without --dims" 2 "$R" --volume "$T/v.raw" --tf "$TF"
+fails "--dims 1,2,3" 2 "$R" --volume "$T/v.raw" --tf "$TF" --dims 1,2,3 \
+    --type u8
+fails "--type u32" 2 "$R" --volume "$T/v.raw" --tf "$TF" --dims 4,4,4 \
+    --type u32
+fails "--spacing 0,1,1" 2 "$R" --volume "$T/v.raw" --tf "$TF" \
+    --dims 4,4,4 --type u8 --spacing 0,1,1
+fails "unknown option" 2 "$R" --volume "$V" --tf "$TF" --bogus 1
+fails "missing value" 2 "$R" --volume "$V" --tf "$TF" --size
+fails "stray argument" 2 "$R" --volume "$V" --tf "$TF" extra
+
+finish
