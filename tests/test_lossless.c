@@ -81,6 +81,7 @@ typedef struct lcase {
     int32_t w, h, ns, leaf, threads;
     ec_settings st;
     int32_t rerender; /* 0 none, 1 second camera, 2 new tf, 3 new step */
+    int32_t variant;  /* 1: also a renderer with one method and RGBA only */
     ec_camera cam2;
     float step2;
 } lcase;
@@ -126,12 +127,12 @@ static void print_case(const lcase *c)
                   (double)c->cam.up[0], (double)c->cam.up[1], (double)c->cam.up[2],
                   (double)c->cam.fov_deg);
     print_message("  image %dx%d ns %d leaf %d threads %d step %.9g eps %.9g t_max %.9g"
-                  " shade %d (%.3g %.3g %.3g %.3g %.3g %.3g) rerender %d\n",
+                  " shade %d (%.3g %.3g %.3g %.3g %.3g %.3g) rerender %d variant %d\n",
                   (int)c->w, (int)c->h, (int)c->ns, (int)c->leaf, (int)c->threads,
                   (double)c->st.step, (double)c->st.ert_eps, (double)c->st.t_max,
                   (int)c->st.shade, (double)c->st.ka, (double)c->st.kd,
                   (double)c->st.ks, (double)c->st.shininess, (double)c->st.k1,
-                  (double)c->st.k2, (int)c->rerender);
+                  (double)c->st.k2, (int)c->rerender, (int)c->variant);
 }
 
 /* Piecewise-linear node opacity (for choosing background/feature values). */
@@ -792,7 +793,7 @@ static void gen_case(lcase *c, int32_t index, uint64_t base)
         }
     }
     c->ns = 1 << ri(&r, 0, 4);
-    c->leaf = ri(&r, 2, 16);
+    c->leaf = rp(&r, 0.85) ? ri(&r, 2, 16) : ri(&r, 17, EC_LEAF_MAX);
     c->threads = rp(&r, 0.2) ? 2 : 1;
     ec_settings_init(&c->st);
     c->st.ns = c->ns;
@@ -821,9 +822,16 @@ static void gen_case(lcase *c, int32_t index, uint64_t base)
         box_world(c, lo, hi);
         for (a = 0; a < 3; a++) d += (hi[a] - lo[a]) * (hi[a] - lo[a]);
         c->st.t_max = rf(&r, 0.01, 1.0) * (float)(sqrt(d) * 2.0 + 1.0);
+        if (rp(&r, 0.3)) {
+            /* exactly on a sample: t_max = t_k */
+            float dt = c->st.step > 0.0f ? c->st.step
+                       : 0.5f * fminf(c->sp[0], fminf(c->sp[1], c->sp[2]));
+            c->st.t_max = (float)ri(&r, 1, 200) * dt;
+        }
     }
     gen_tf(&r, c);
     c->rerender = rp(&r, 0.25) ? ri(&r, 1, 3) : 0;
+    c->variant = rp(&r, 0.2);
     {
         int32_t k2;
         gen_camera(&r, c, &c->cam2, &k2);
@@ -960,17 +968,58 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
     return bad;
 }
 
-static ec_status open_renderer(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr,
-                               ec_render **R)
+static ec_status open_renderer2(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr,
+                                uint32_t outputs, uint32_t methods, ec_render **R)
 {
     ec_render_desc rd;
     ec_render_desc_init(&rd);
     rd.width = c->w;
     rd.height = c->h;
-    rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP;
-    rd.methods = 0;
+    rd.outputs = outputs;
+    rd.methods = methods;
     rd.n_threads = c->threads;
     return ec_render_create(ctx, pyr, &rd, R);
+}
+
+static ec_status open_renderer(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr,
+                               ec_render **R)
+{
+    return open_renderer2(ctx, c, pyr, EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP, 0, R);
+}
+
+/* Renderers made for one method and fewer outputs give the same colour. */
+static int run_variants(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr, const ec_tf *tf,
+                        const float *ref_rgba, const float *ref_z)
+{
+    static const uint32_t outs[3] = {EC_OUT_RGBA, EC_OUT_RGBA | EC_OUT_DEPTH,
+                                     EC_OUT_RGBA | EC_OUT_SKIP};
+    size_t np = (size_t)c->w * c->h;
+    int32_t mi, bad = 0;
+    for (mi = 0; mi < 3; mi++) {
+        int32_t m = methods_cmp[mi];
+        uint32_t o = outs[mi];
+        ec_render *R = NULL;
+        ec_settings st = c->st;
+        ec_status rc = open_renderer2(ctx, c, pyr, o, EC_METHOD_BIT(m), &R);
+        if (rc == EC_OK) rc = ec_render_set_tf(R, tf);
+        st.method = m;
+        if (rc == EC_OK) rc = ec_render_run(R, &c->cam, &st, NULL, NULL, NULL);
+        if (rc != EC_OK) {
+            if (!bad) print_case(c);
+            print_message("  variant %s outputs 0x%x: %d (%s)\n", ec_method_name(m),
+                          (unsigned)o, (int)rc, ec_status_str(rc));
+            bad = 1;
+        } else if (memcmp(ec_render_output(R, EC_OUT_RGBA), ref_rgba, np * 16) ||
+                   ((o & EC_OUT_DEPTH) &&
+                    memcmp(ec_render_output(R, EC_OUT_DEPTH), ref_z, np * 4))) {
+            if (!bad) print_case(c);
+            print_message("  a renderer for %s only, outputs 0x%x, differs from brute\n",
+                          ec_method_name(m), (unsigned)o);
+            bad = 1;
+        }
+        ec_render_destroy(R);
+    }
+    return bad;
 }
 
 static int run_case(ec_ctx *ctx, lcase *c, totals *tot)
@@ -1015,6 +1064,7 @@ static int run_case(ec_ctx *ctx, lcase *c, totals *tot)
         goto done;
     }
     bad |= run_methods(c, R, &c->cam, &c->st, tot, "frame 1", ref_rgba, ref_z);
+    if (c->variant) bad |= run_variants(ctx, c, pyr, tf, ref_rgba, ref_z);
     if (c->rerender) {
         /* the same renderer again: another camera, another TF, or another
          * step; the brute image must equal a fresh renderer's */
