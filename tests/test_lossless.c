@@ -875,9 +875,12 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
     ec_settings st = *st0;
     ec_status rc;
     const float *rgba, *Z, *S;
+    ec_frame_stats fs, fsb;
     /* brute */
     st.method = EC_BRUTE;
-    rc = ec_render_run(R, cam, &st, NULL, NULL, NULL);
+    memset(&fsb, 0, sizeof fsb);
+    fsb.struct_size = sizeof fsb;
+    rc = ec_render_run(R, cam, &st, NULL, NULL, &fsb);
     if (rc != EC_OK) {
         print_case(c);
         print_message("  %s: brute: ec_render_run %d (%s): %s\n", what, (int)rc,
@@ -885,6 +888,12 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
         return 1;
     }
     tot->renders++;
+    if (fsb.skipped != 0 || fsb.rays != np) {
+        print_case(c);
+        print_message("  %s: brute: %llu rays, %llu skipped samples\n", what,
+                      (unsigned long long)fsb.rays, (unsigned long long)fsb.skipped);
+        bad = 1;
+    }
     memcpy(ref_rgba, ec_render_output(R, EC_OUT_RGBA), np * 4 * sizeof(float));
     memcpy(ref_z, ec_render_output(R, EC_OUT_DEPTH), np * sizeof(float));
     S = ec_render_output(R, EC_OUT_SKIP);
@@ -918,7 +927,9 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
     for (mi = 0; mi < 4; mi++) {
         int32_t m = mi < 3 ? methods_cmp[mi] : EC_PROGRESSIVE_PAPER;
         st.method = m;
-        rc = ec_render_run(R, cam, &st, NULL, NULL, NULL);
+        memset(&fs, 0, sizeof fs);
+        fs.struct_size = sizeof fs;
+        rc = ec_render_run(R, cam, &st, NULL, NULL, &fs);
         if (rc != EC_OK) {
             if (!bad) print_case(c);
             print_message("  %s: %s: ec_render_run %d (%s): %s\n", what, ec_method_name(m),
@@ -927,6 +938,17 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
             continue;
         }
         tot->renders++;
+        /* a lossless method ends every ray where brute force does: the
+         * samples it took and skipped add up to brute force's */
+        if (m != EC_PROGRESSIVE_PAPER &&
+            (fs.rays != np || fs.samples + fs.skipped != fsb.samples)) {
+            if (!bad) print_case(c);
+            print_message("  %s: %s: %llu rays, %llu samples + %llu skipped != brute's %llu\n",
+                          what, ec_method_name(m), (unsigned long long)fs.rays,
+                          (unsigned long long)fs.samples, (unsigned long long)fs.skipped,
+                          (unsigned long long)fsb.samples);
+            bad = 1;
+        }
         rgba = ec_render_output(R, EC_OUT_RGBA);
         Z = ec_render_output(R, EC_OUT_DEPTH);
         S = ec_render_output(R, EC_OUT_SKIP);
