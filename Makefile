@@ -172,8 +172,8 @@ symbols: $(SHARED)
 	    if [ -n "$$bad" ]; then echo "exported non-ec_ symbols: $$bad"; exit 1; fi; \
 	    echo "symbols: only ec_* exported"
 
-bench: $(BENCHES)
-	@for b in $(BENCHES); do $$b; done
+bench: $(BENCHES) $(TOOLS)
+	sh bench/run.sh $(O)
 
 $(O)/bench/%: bench/%.c $(STATIC)
 	@mkdir -p $(dir $@)

@@ -159,6 +159,8 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
     for (a = 0; a < 3; a++) {
         ray->ue[a] = (fr->cam.e[a] - v->o[a]) / v->s[a];
         ray->ud[a] = ray->d[a] / v->s[a];
+        ray->inv_ud[a] = ray->ud[a] != 0.0f
+                         ? 1.0 / ((double)ray->ud[a] * (double)fr->dt) : 0.0;
     }
     for (a = 0; a < 3 && kin < kout; a++) {
         double ue = ray->ue[a], ud = ray->ud[a], dt = fr->dt;
@@ -222,13 +224,14 @@ static int32_t jump_box(const ec__frame *fr, const ec__ray *r, int32_t k,
     int32_t kc, lo, hi;
     int a;
     for (a = 0; a < 3; a++) {
-        double ud = r->ud[a], tt;
-        if (ud > 0.0) tt = ((double)b1[a] + 1.0 - r->ue[a]) / ud;
-        else if (ud < 0.0) tt = ((double)b0[a] - r->ue[a]) / ud;
+        double tt;
+        if (r->ud[a] > 0.0f)
+            tt = ((double)b1[a] + 1.0 - r->ue[a]) * r->inv_ud[a];
+        else if (r->ud[a] < 0.0f)
+            tt = ((double)b0[a] - r->ue[a]) * r->inv_ud[a];
         else continue;
         if (tt < te) te = tt;
     }
-    te /= (double)fr->dt;
     if (!(te < (double)r->k_out)) kc = r->k_out;
     else if (te < (double)k) kc = k + 1;
     else kc = (int32_t)te + 1;
@@ -406,9 +409,12 @@ static double dda(const ec__frame *fr, const ec__ray *r, double t0,
                   double cap, double size, const int32_t dims[3],
                   const uint8_t *bytes)
 {
-    double tin = t0, tout = cap, t;
+    double tin = t0, tout = cap, t, inv[3];
     int32_t q[3], pd[3];
     int a;
+    /* plane crossings as (plane - ue) * (1/ud): the reciprocal's rounding
+     * (relative 2^-53) is part of the DDA error budget of ALGORITHM.md */
+    for (a = 0; a < 3; a++) inv[a] = r->inv_ud[a] * (double)fr->dt;
     for (a = 0; a < 3; a++) {
         double ue = r->ue[a], ud = r->ud[a];
         double lo = -size, hi = ((double)dims[a] + 1.0) * size;
@@ -445,11 +451,11 @@ static double dda(const ec__frame *fr, const ec__ray *r, double t0,
         int an = -1;
         if (!flag) return t;
         for (a = 0; a < 3; a++) {
-            double ud = r->ud[a], plane, ta;
-            if (ud > 0.0) plane = ((double)q[a] + 1.0) * size;
-            else if (ud < 0.0) plane = (double)q[a] * size;
+            double ta;
+            if (r->ud[a] > 0.0f) ta = ((double)q[a] + 1.0) * size;
+            else if (r->ud[a] < 0.0f) ta = (double)q[a] * size;
             else continue;
-            ta = (plane - (double)r->ue[a]) / ud;
+            ta = (ta - (double)r->ue[a]) * inv[a];
             if (ta < tn) { tn = ta; an = a; }
         }
         if (an < 0 || tn >= tout) return cap;
@@ -459,15 +465,14 @@ static double dda(const ec__frame *fr, const ec__ray *r, double t0,
     }
 }
 
-void ec__corridors(const ec__frame *fr, const ec__ray *r, double *dv,
-                   double *db)
+void ec__corridors(const ec__frame *fr, const ec__ray *r, double t0,
+                   double cap_b, double cap_v, double *dv, double *db)
 {
     const ec__class *c = fr->cls;
-    double b = dda(fr, r, 0.0, fr->t_cap_b, (double)fr->leaf, fr->pyr->nb[0],
+    double b = dda(fr, r, t0, cap_b, (double)fr->leaf, fr->pyr->nb[0],
                    c->blk_n);
     double w = b;
-    if (b < fr->t_cap_v)
-        w = dda(fr, r, b, fr->t_cap_v, 1.0, fr->nc, NULL);
+    if (b < cap_v) w = dda(fr, r, b, cap_v, 1.0, fr->nc, NULL);
     *db = b;
     *dv = w;
 }

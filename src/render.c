@@ -384,9 +384,9 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         break;
     }
     default: { /* EC_PROGRESSIVE */
+        double L = 0.0;
         if (!job->first && fr->corridors) {
             int32_t nx[4], ny[4], n = neighbours(fr, x, y, job->s, nx, ny), q;
-            double L = 0.0;
             const double bv = (1.0 - EC_ETA) * fr->s_min;
             const double bb = bv * fr->leaf;
             for (q = 0; q < n; q++) {
@@ -414,7 +414,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_CELLS, &o);
         if (!fr->last_level && fr->corridors) {
             double dv, db;
-            ec__corridors(fr, &ray, &dv, &db);
+            ec__corridors(fr, &ray, 0.0, fr->t_cap_b, fr->t_cap_v, &dv, &db);
             /* stored as float rounded down, so never longer than proven */
             fr->dv[i] = (float)dv > dv ? nextafterf((float)dv, 0.0f)
                                        : (float)dv;
@@ -520,6 +520,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
         if (d2 > tfar) tfar = d2;
     }
     tfar = sqrt(tfar);
+    fr->t_far = tfar * 1.001 + 4.0 * dt;
     if (tfar * 1.001 / dt + 8.0 > 16777216.0 - 8.0)
         return R_FAIL(r, EC_EINVAL,
                       "settings: step %g mm too small for rays of %g mm "

@@ -78,6 +78,7 @@ typedef struct ec__frame {
     int32_t corridors;     /* 1: corridor starts are valid this frame */
     double t_cap_v;        /* cell corridor DDA stops here */
     double t_cap_b;        /* block corridor DDA stops here */
+    double t_far;          /* no in-domain point is farther from the eye */
     uint32_t outputs;
     int32_t w, h;
     float *rgba, *z, *s;   /* outputs (NULL if not requested) */
@@ -100,6 +101,8 @@ typedef struct ec__wstats {
 typedef struct ec__ray {
     float d[3];            /* world direction, unit */
     float ue[3], ud[3];    /* voxel-space eye and direction */
+    double inv_ud[3];      /* 1 / (ud * dt), 0 where ud = 0: box exits in
+                              samples, estimates only (jumps verify) */
     int32_t k_in, k_out;   /* samples k_in <= k < k_out are in the domain */
 } ec__ray;
 
@@ -123,11 +126,12 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
 float ec__sample_t(const ec__frame *fr, int32_t k);
 void ec__march(const ec__frame *fr, const ec__ray *ray, int32_t k_start,
                unsigned flags, ec__ray_out *o);
-/* Corridor lengths of a cast ray (docs/ALGORITHM.md): *db along leaf blocks
- * whose 3x3x3 block neighbourhood is transparent, *dv along cells whose
- * 3x3x3 cell neighbourhood is transparent (dv >= db). */
-void ec__corridors(const ec__frame *fr, const ec__ray *ray, double *dv,
-                   double *db);
+/* Corridor lengths of a ray from t0 (docs/ALGORITHM.md): *db where it
+ * first enters a leaf block whose 3x3x3 block neighbourhood is not all
+ * transparent (or cap_b), *dv where it first enters a cell whose 3x3x3
+ * cell neighbourhood is not (or cap_v), searched from *db; *dv >= *db. */
+void ec__corridors(const ec__frame *fr, const ec__ray *ray, double t0,
+                   double cap_b, double cap_v, double *dv, double *db);
 /* Smallest k with t_k >= t (t >= 0). */
 int32_t ec__first_k_at_or_after(const ec__frame *fr, double t);
 
