@@ -1093,6 +1093,15 @@ static void test_ert(void **state)
         assert_int_equal(fs.samples, 7);
         for (kk = 0; kk < 7; kk++) A += (1.0f - A) * a;
         assert_true(ec_render_output(s.r, EC_OUT_RGBA)[3] == A);
+        /* exactly on a sample: t_max = 3.0 = t_6 is not past t_max */
+        st.t_max = 3.0f;
+        scene_run(&s, &cam, &st, &fs);
+        assert_int_equal(fs.samples, 7);
+        assert_true(ec_render_output(s.r, EC_OUT_RGBA)[3] == A);
+        st.t_max = nextafterf(3.0f, 0.0f);
+        scene_run(&s, &cam, &st, &fs);
+        assert_int_equal(fs.samples, 6);
+        assert_int_equal(fs.skipped, 0);
     }
     scene_close(&s);
 }
@@ -1309,7 +1318,15 @@ static void test_depth_slab(void **state)
         /* eye outside: first in-domain sample k = 11 (u_z = 0.4), first
          * non-empty k = 29 (u_z = 9.4) */
         set_cam(&cam, 1.0f, 1.0f, -5.1f, 0, 0, 1, 0, 1, 0, 30);
-        scene_run(&s, &cam, &st, NULL);
+        {
+            ec_frame_stats fs;
+            scene_run(&s, &cam, &st, &fs);
+            /* brute evaluates every in-domain sample; ideal starts at the
+             * first non-empty one, skipping k = 11..28 */
+            if (m == EC_BRUTE) assert_int_equal(fs.skipped, 0);
+            if (m == EC_IDEAL) assert_int_equal(fs.skipped, 18);
+            assert_int_equal(fs.rays, 1);
+        }
         if (Z[0] != 14.5f) fail_msg("method %d: Z %.9g want 14.5", (int)m, (double)Z[0]);
         assert_true(S[0] <= Z[0]);
         assert_true(S[0] >= 5.5f);
