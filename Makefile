@@ -22,6 +22,7 @@ PKGCONFIGDIR ?= $(LIBDIR)/pkgconfig
 DESTDIR ?=
 
 CC ?= cc
+CXX ?= c++
 PKG_CONFIG ?= pkg-config
 O ?= build
 EC_THREADS ?= 1
@@ -89,6 +90,7 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
+        gates nothreads headers \
         demo bench deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
@@ -167,6 +169,24 @@ check-tsan:
 	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_threads
 sanitize: check-asan check-tsan
 
+# Release gates: only ec_* exported; a no-threads build has no pthread
+# symbols; the public headers compile as C99 -pedantic and as C++.
+gates: symbols nothreads headers
+
+nothreads:
+	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 \
+	    WERROR=$(WERROR) $(O)-nothreads/libendocast.a
+	@if nm $(O)-nothreads/libendocast.a | grep -q pthread_create; then \
+	    echo "nothreads: EC_THREADS=0 build references pthread_create"; exit 1; fi
+	@echo "nothreads: EC_THREADS=0 build has no pthread_create"
+
+headers:
+	@mkdir -p $(O)
+	printf '#include "endocast.h"\n#include "ec_io.h"\nint main(void) { return (int)ec_version_number() == 0; }\n' > $(O)/hdr.c
+	$(CC) -std=c99 -pedantic -Wall -Wextra -Werror -Iinclude -c $(O)/hdr.c -o $(O)/hdr_c.o
+	$(CXX) -x c++ -std=c++11 -pedantic -Wall -Wextra -Werror -Iinclude -c $(O)/hdr.c -o $(O)/hdr_cxx.o
+	@echo "headers: C99 -pedantic and C++11 clean"
+
 symbols: $(SHARED)
 	@bad=$$(nm -D --defined-only $(SHARED) | awk '{print $$3}' | grep -v '^ec_' | grep -v '^_' ); \
 	    if [ -n "$$bad" ]; then echo "exported non-ec_ symbols: $$bad"; exit 1; fi; \
@@ -214,4 +234,4 @@ uninstall:
 	rm -f $(DESTDIR)$(PKGCONFIGDIR)/endocast.pc
 
 clean:
-	rm -rf $(O) $(O)-asan $(O)-tsan
+	rm -rf $(O) $(O)-asan $(O)-tsan $(O)-nothreads

@@ -157,11 +157,13 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (ec__class_alloc(ctx, pyr, need_cells, &r->cls) != EC_OK) goto oom;
     st = ec__pool_create(ctx, r->n_threads, &r->pool);
     if (st != EC_OK) {
+        int32_t nt = r->n_threads;
         free_buffers(r);
         ec__free(ctx, r);
-        return EC_CTX_FAIL(ctx, st, st == EC_ENOMEM ? "render: out of memory"
-                                    : "render: could not start %d threads",
-                           (int)r->n_threads);
+        if (st == EC_ENOMEM)
+            return EC_CTX_FAIL(ctx, st, "render: out of memory for the pool");
+        return EC_CTX_FAIL(ctx, st, "render: could not start %d threads",
+                           (int)nt);
     }
     r->msg[0] = '\0';
     *out = r;
