@@ -277,9 +277,11 @@ typedef struct ec_settings {
 
 EC_API void ec_settings_init(ec_settings *s);
 
-/* Statistics of one level. samples counts trilinear evaluations; skipped
- * counts lattice samples between each ray's domain entry and its end that
- * were never evaluated. ms is wall time. */
+/* Statistics of one level. rays counts the pixels cast; samples counts
+ * samples evaluated (trilinear value and TF lookup); skipped counts the
+ * lattice samples between each ray's domain entry and where it stopped
+ * that were never evaluated. ms is the wall time of casting the level's
+ * rays, not counting the level callback. */
 typedef struct ec_level_stats {
     int32_t level;
     int32_t interval;
@@ -293,7 +295,9 @@ typedef struct ec_frame_stats {
     size_t struct_size;   /* sizeof(ec_frame_stats), set by the caller */
     int32_t n_levels;
     uint64_t rays, samples, skipped;
-    double ms;            /* render time, without ideal's pre-pass */
+    double ms;            /* sum of the levels' ms: without the level
+                             callbacks, ideal's pre-pass, and the one-time
+                             classification after a TF change */
     double prepass_ms;    /* EC_IDEAL's untimed brute pre-pass, else 0 */
     ec_level_stats levels[EC_MAX_LEVELS];
 } ec_frame_stats;
