@@ -31,7 +31,7 @@ static float norm3(const float v[3])
 ec_status ec__camera_setup(ec__camera *c, const ec_camera *cam, int32_t w,
                            int32_t h, const char **why)
 {
-    float fl, ul, rl, fu[3];
+    float fl, rl, fu[3];
     double ff = 0, uu = 0, cc = 0;
     int a;
     *why = "";
@@ -99,8 +99,6 @@ ec_status ec__camera_setup(ec__camera *c, const ec_camera *cam, int32_t w,
     }
     for (a = 0; a < 3; a++) c->r[a] = fu[a] / rl;
     cross(c->r, c->f, c->u);
-    ul = norm3(c->u);
-    (void)ul;
     c->t = (float)ec_tan((double)cam->fov_deg * 3.14159265358979323846 / 360.0);
     c->a = (float)w / (float)h;
     c->w = w;

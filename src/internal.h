@@ -82,15 +82,16 @@ static inline int32_t ec__cell(float u, int32_t n)
 #define EC_INLINE static inline
 #endif
 
-/* The 8 corners of cell (i, j, k) as floats: c[x + 2y + 4z]. type is
- * v->type, passed separately so that a caller with a constant type gets a
- * loop specialized for it. */
+/* The 8 corners of cell (i, j, k) as floats: c[x + 2y + 4z] (x neighbours
+ * are adjacent in memory in every layout). type is v->type, passed
+ * separately so that a caller with a constant type gets a loop specialized
+ * for it. */
 EC_INLINE void ec__corners_ty(const ec_volume *v, int32_t type, int32_t i,
                               int32_t j, int32_t k, float c[8])
 {
     const unsigned char *p = v->data + (size_t)i * v->elem +
                              (size_t)j * v->row + (size_t)k * v->slice;
-    const size_t dx = v->elem, dy = v->row, dz = v->slice;
+    const size_t dy = v->row, dz = v->slice;
     const unsigned char *q0 = p, *q1 = p + dy, *q2 = p + dz, *q3 = p + dz + dy;
     switch (type) {
     case EC_U8:
@@ -122,7 +123,6 @@ EC_INLINE void ec__corners_ty(const ec_volume *v, int32_t type, int32_t i,
         ec_memcpy(c + 4, q2, 8); ec_memcpy(c + 6, q3, 8);
         break;
     }
-    (void)dx;
 }
 
 static inline void ec__corners(const ec_volume *v, int32_t i, int32_t j,
