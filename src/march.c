@@ -279,6 +279,36 @@ static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
     return jump_box(fr, r, k, b0, b1);
 }
 
+/* Cell c is transparent (its bit, at `bit` of its leaf block's words w):
+ * jump over the aligned 2x2x2 group of cells of the leaf block holding it
+ * when all 8 are transparent, else over the cell alone. */
+static int32_t jump_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
+                          const int32_t c[3], const uint64_t *w, size_t bit)
+{
+    const ec__class *cl = fr->cls;
+    const int32_t B = fr->leaf;
+    int32_t b0[3], b1[3], l[3];
+    int a;
+    if (B & 1) return jump_box(fr, r, k, c, c);
+    for (a = 0; a < 3; a++) {
+        l[a] = cl->cmod[a][c[a] + 1] & ~1;
+        b0[a] = c[a] - (cl->cmod[a][c[a] + 1] & 1);
+        b1[a] = b0[a] + 1;
+        if (b1[a] > fr->nc[a] - 1) return jump_box(fr, r, k, c, c);
+    }
+    {
+        size_t base = (size_t)l[0] + (size_t)B * ((size_t)l[1] + (size_t)B * l[2]);
+        size_t sy = (size_t)B, sz = (size_t)B * B;
+        if (ec__bit(w, base) && ec__bit(w, base + 1) &&
+            ec__bit(w, base + sy) && ec__bit(w, base + sy + 1) &&
+            ec__bit(w, base + sz) && ec__bit(w, base + sz + 1) &&
+            ec__bit(w, base + sz + sy) && ec__bit(w, base + sz + sy + 1))
+            return jump_box(fr, r, k, b0, b1);
+    }
+    (void)bit;
+    return jump_box(fr, r, k, c, c);
+}
+
 /* -------------------------------------------------------------- march */
 
 EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
@@ -327,8 +357,9 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
                 size_t bit = (size_t)cl->cmod[0][c[0] + 1] + (size_t)B *
                              ((size_t)cl->cmod[1][c[1] + 1] + (size_t)B *
                               (size_t)cl->cmod[2][c[2] + 1]);
-                if (ec__bit(ct + b * (size_t)cl->wpb, bit)) {
-                    k = jump_box(fr, r, k, c, c);
+                const uint64_t *w = ct + b * (size_t)cl->wpb;
+                if (ec__bit(w, bit)) {
+                    k = jump_cells(fr, r, k, c, w, bit);
                     continue;
                 }
             }
@@ -441,27 +472,42 @@ static double dda(const ec__frame *fr, const ec__ray *r, double t0,
         if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
         q[a] = (int32_t)f;
     }
-    for (;;) {
+    {
+        /* next plane crossing per axis, recomputed from the plane index
+         * for the axis that steps (no accumulated error) */
+        double tmax[3];
+        int32_t stp[3];
+        ptrdiff_t stride[3];
         size_t idx = (size_t)(q[0] + 1) + (size_t)pd[0] *
                      ((size_t)(q[1] + 1) + (size_t)pd[1] * (size_t)(q[2] + 1));
-        int flag = bytes ? bytes[idx]
-                         : ec__cellbit(fr->cls, fr->cls->cell_n, fr->cls->pb, 1,
-                                       fr->leaf, q[0], q[1], q[2]);
-        double tn = 1e300;
-        int an = -1;
-        if (!flag) return t;
+        stride[0] = 1;
+        stride[1] = pd[0];
+        stride[2] = (ptrdiff_t)pd[0] * pd[1];
         for (a = 0; a < 3; a++) {
-            double ta;
-            if (r->ud[a] > 0.0f) ta = ((double)q[a] + 1.0) * size;
-            else if (r->ud[a] < 0.0f) ta = (double)q[a] * size;
-            else continue;
-            ta = (ta - (double)r->ue[a]) * inv[a];
-            if (ta < tn) { tn = ta; an = a; }
+            stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
+            tmax[a] = stp[a] == 0 ? 1e300
+                      : (((double)q[a] + (stp[a] > 0)) * size -
+                         (double)r->ue[a]) * inv[a];
         }
-        if (an < 0 || tn >= tout) return cap;
-        if (tn > t) t = tn;
-        q[an] += r->ud[an] > 0.0 ? 1 : -1;
-        if (q[an] < -1 || q[an] > dims[an]) return cap;
+        for (;;) {
+            int flag = bytes ? bytes[idx]
+                             : ec__cellbit(fr->cls, fr->cls->cell_n,
+                                           fr->cls->pb, 1, fr->leaf, q[0],
+                                           q[1], q[2]);
+            int an;
+            double tn;
+            if (!flag) return t;
+            an = tmax[0] <= tmax[1] ? (tmax[0] <= tmax[2] ? 0 : 2)
+                                    : (tmax[1] <= tmax[2] ? 1 : 2);
+            tn = tmax[an];
+            if (tn >= tout) return cap;
+            if (tn > t) t = tn;
+            q[an] += stp[an];
+            if (q[an] < -1 || q[an] > dims[an]) return cap;
+            idx = (size_t)((ptrdiff_t)idx + stp[an] * stride[an]);
+            tmax[an] = (((double)q[an] + (stp[an] > 0)) * size -
+                        (double)r->ue[an]) * inv[an];
+        }
     }
 }
 

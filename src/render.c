@@ -28,7 +28,7 @@ struct ec_render {
     uint32_t outputs, methods;
     int32_t n_threads;
     float *rgba, *z, *s;
-    float *dv, *db;
+    float *dv, *db, *dirs;
     int32_t *kfirst;
     ec__class cls;
     /* TF */
@@ -83,6 +83,7 @@ static void free_buffers(ec_render *r)
     ec__free(c, r->s);
     ec__free(c, r->dv);
     ec__free(c, r->db);
+    ec__free(c, r->dirs);
     ec__free(c, r->kfirst);
     ec__free(c, r->tf_raw);
     ec__free(c, r->tf_table);
@@ -144,6 +145,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->dv = (float *)ec__calloc(ctx, npix, 4);
         r->db = (float *)ec__calloc(ctx, npix, 4);
     }
+    if (need_cells) r->dirs = (float *)ec__calloc(ctx, npix, 3 * sizeof(float));
     if (d.methods & EC_METHOD_BIT(EC_IDEAL))
         r->kfirst = (int32_t *)ec__calloc(ctx, npix, 4);
     r->ws = (ec__wstats *)ec__calloc(ctx, (size_t)r->n_threads,
@@ -151,7 +153,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (((d.outputs & EC_OUT_RGBA) && !r->rgba) ||
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
-        (need_aux && (!r->dv || !r->db)) ||
+        (need_aux && (!r->dv || !r->db)) || (need_cells && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
     if (ec__class_alloc(ctx, pyr, need_cells, &r->cls) != EC_OK) goto oom;
@@ -331,6 +333,25 @@ static int neighbours(const ec__frame *fr, int32_t x, int32_t y, int32_t s,
     return n;
 }
 
+/* Upper bound on the rate (cells per mm of t, largest over the axes) at
+ * which R'(t) moves away from the point R_i(c t) of the neighbour's
+ * half-line, c = clamp(d' . d_i, 0, 1): the nearest point for angles up to
+ * 90 degrees, the eye beyond. docs/ALGORITHM.md, Lemma 2. */
+static double sep_rate(const ec__frame *fr, const float d[3],
+                       const float dn[3])
+{
+    double c, r = 0.0;
+    int a;
+    c = (double)d[0] * dn[0] + (double)d[1] * dn[1] + (double)d[2] * dn[2];
+    if (c < 0.0) c = 0.0;
+    if (c > 1.0) c = 1.0;
+    for (a = 0; a < 3; a++) {
+        double w = fabs((double)d[a] - c * (double)dn[a]) / fr->vol->s[a];
+        if (w > r) r = w;
+    }
+    return r * (1.0 + 1e-5) + 1e-6 / fr->s_min;
+}
+
 static double paper_depth(const ec__frame *fr, size_t i)
 {
     double dv = fr->dv[i], db = fr->db[i];
@@ -389,23 +410,11 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         double L = 0.0;
         if (!job->first && fr->corridors) {
             int32_t nx[4], ny[4], n = neighbours(fr, x, y, job->s, nx, ny), q;
-            const double bv = (1.0 - EC_ETA) * fr->s_min;
-            const double bb = bv * fr->leaf;
+            const double kv = 1.0 - fr->eta, kb = kv * fr->leaf;
             for (q = 0; q < n; q++) {
                 size_t j = (size_t)ny[q] * fr->w + nx[q];
-                float dn[3];
-                double su, lv, lb;
-                ec__camera_dir(&fr->cam, nx[q], ny[q], dn);
-                /* distance from R'(t) to the half-line R_i: t sin(alpha)
-                 * when the nearest point is ahead of the eye (alpha <= 90
-                 * degrees), else t itself */
-                if ((double)ray.d[0] * dn[0] + (double)ray.d[1] * dn[1] +
-                        (double)ray.d[2] * dn[2] > 0.0)
-                    su = sin_between(ray.d, dn) * (1.0 + 1e-5) + 1e-6;
-                else
-                    su = 1.0;
-                lv = bv / su;
-                lb = bb / su;
+                double ru = sep_rate(fr, ray.d, fr->dirs + 3 * j);
+                double lv = kv / ru, lb = kb / ru;
                 if ((double)fr->dv[j] < lv) lv = fr->dv[j];
                 if ((double)fr->db[j] < lb) lb = fr->db[j];
                 if (lv > L) L = lv;
@@ -416,6 +425,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_CELLS, &o);
         if (!fr->last_level && fr->corridors) {
             double dv, db;
+            ec_memcpy(fr->dirs + 3 * i, ray.d, sizeof ray.d);
             ec__corridors(fr, &ray, 0.0, fr->t_cap_b, fr->t_cap_v, &dv, &db);
             /* stored as float rounded down, so never longer than proven */
             fr->dv[i] = (float)dv > dv ? nextafterf((float)dv, 0.0f)
@@ -563,24 +573,33 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     fr->s = r->s;
     fr->dv = r->dv;
     fr->db = r->db;
+    fr->dirs = r->dirs;
     fr->kfirst = r->kfirst;
     lref = r->tf_lref > 0.0f ? (double)r->tf_lref : (double)fr->s_min;
     prepare_tf(r, dt, lref);
-    /* corridors need float rounding of sample positions well below
-     * EC_ETA/4 cells (docs/ALGORITHM.md) */
+    /* Corridors need the float rounding of sample positions, at most
+     * 4 m 2^-24 cells with m the largest |u| involved, far below the slack
+     * eta (docs/ALGORITHM.md): eta = max(1/16, 64 * that), and no corridors
+     * when that exceeds 1/4 (eyes very far from the volume). */
     {
-        double m = 0.0;
+        double m = 0.0, eps;
         for (a = 0; a < 3; a++) {
             double ue = fabs(((double)fr->cam.e[a] - v->o[a]) / v->s[a]);
             if (ue > m) m = ue;
             if ((double)v->n[a] > m) m = v->n[a];
         }
-        fr->corridors = (6.0 * m) * ldexp(1.0, -20) < EC_ETA / 4.0;
+        eps = 4.0 * m * ldexp(1.0, -24);
+        fr->eta = 64.0 * eps > 1.0 / 16.0 ? 64.0 * eps : 1.0 / 16.0;
+        fr->corridors = fr->eta <= 0.25;
     }
-    /* smallest angle between adjacent pixels is at the image corner */
+    /* DDA caps: no neighbour can use a corridor beyond (1 - eta) * sqrt(3)
+     * * s_max / sin(alpha); the smallest angle between adjacent pixels is
+     * at the image corner, halved for safety */
     {
         float d0[3], d1[3], d2[3];
-        double smin = 1.0;
+        double smin = 1.0, smax = v->s[0];
+        if (v->s[1] > smax) smax = v->s[1];
+        if (v->s[2] > smax) smax = v->s[2];
         ec__camera_dir(&fr->cam, 0, 0, d0);
         if (r->w > 1) {
             ec__camera_dir(&fr->cam, 1, 0, d1);
@@ -593,9 +612,9 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
             if (q < smin) smin = q;
         }
         smin = 0.5 * smin + 1e-6;
-        fr->t_cap_v = (1.0 - EC_ETA) * fr->s_min / smin;
+        fr->t_cap_v = (1.0 - fr->eta) * 1.7320508075688772 * smax / smin;
         if (fr->t_cap_v > tfar) fr->t_cap_v = tfar;
-        fr->t_cap_b = (1.0 - EC_ETA) * fr->s_min * fr->leaf / smin;
+        fr->t_cap_b = fr->t_cap_v * fr->leaf;
         if (fr->t_cap_b > tfar) fr->t_cap_b = tfar;
     }
     return EC_OK;

@@ -8,11 +8,6 @@
 
 #include "internal.h"
 
-/* Slack (in cells) that the corridor argument of docs/ALGORITHM.md keeps
- * for float rounding: a corridor is used only where the exact distance to
- * the neighbour ray stays below 1 - EC_ETA cells (or leaf blocks). */
-#define EC_ETA 0.25
-
 /* Classification of the current TF, owned by the renderer.
  * Cell bits are stored block-major: the B^3 cells of leaf block b occupy
  * wpb words from b*wpb, cell (lx,ly,lz) of the block at bit
@@ -76,6 +71,9 @@ typedef struct ec__frame {
     int32_t method;
     int32_t ns;
     int32_t corridors;     /* 1: corridor starts are valid this frame */
+    double eta;            /* slack for float rounding, in cells: corridors
+                              keep the separation below 1 - eta cells (or
+                              B(1 - eta)); docs/ALGORITHM.md */
     double t_cap_v;        /* cell corridor DDA stops here */
     double t_cap_b;        /* block corridor DDA stops here */
     double t_far;          /* no in-domain point is farther from the eye */
@@ -84,6 +82,8 @@ typedef struct ec__frame {
     float *rgba, *z, *s;   /* outputs (NULL if not requested) */
     float *dv, *db;        /* per pixel: corridor lengths, or the paper's
                               voxel-/block-wise depths */
+    float *dirs;           /* progressive: unit direction of each cast ray
+                              that later levels read (3 floats a pixel) */
     int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
     /* current level */
     int32_t interval;
