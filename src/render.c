@@ -420,19 +420,23 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
                 if (lv > L) L = lv;
                 if (lb > L) L = lb;
             }
-            k0 = ec__first_k_at_or_after(fr, L);
         }
-        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_CELLS, &o);
         if (!fr->last_level && fr->corridors) {
+            /* this ray's corridors, for the next levels; they also certify
+             * its own samples before dv (Lemma 2 with the ray as its own
+             * neighbour: rho = 0) */
             double dv, db;
-            ec_memcpy(fr->dirs + 3 * i, ray.d, sizeof ray.d);
             ec__corridors(fr, &ray, 0.0, fr->t_cap_b, fr->t_cap_v, &dv, &db);
+            ec_memcpy(fr->dirs + 3 * i, ray.d, sizeof ray.d);
             /* stored as float rounded down, so never longer than proven */
             fr->dv[i] = (float)dv > dv ? nextafterf((float)dv, 0.0f)
                                        : (float)dv;
             fr->db[i] = (float)db > db ? nextafterf((float)db, 0.0f)
                                        : (float)db;
+            if (dv > L) L = dv;
         }
+        if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
+        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_CELLS, &o);
         break;
     }
     }
