@@ -104,11 +104,11 @@ features:
 	      "gzip NRRD $(if $(filter 1,$(WITH_ZLIB)),on,OFF (zlib not found: apt-get install zlib1g-dev))," \
 	      "threads $(if $(filter 1,$(EC_THREADS)),on,off)"
 
-$(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h
+$(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -c $< -o $@
 
-$(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h
+$(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -fPIC -c $< -o $@
 

@@ -100,24 +100,17 @@ EC_INLINE void ec__corners_ty(const ec_volume *v, int32_t type, int32_t i,
         c[4] = (float)q2[0]; c[5] = (float)q2[1];
         c[6] = (float)q3[0]; c[7] = (float)q3[1];
         break;
-    case EC_U16: {
-        uint16_t x[8];
-        ec_memcpy(x + 0, q0, 4); ec_memcpy(x + 2, q1, 4);
-        ec_memcpy(x + 4, q2, 4); ec_memcpy(x + 6, q3, 4);
-        c[0] = (float)x[0]; c[1] = (float)x[1]; c[2] = (float)x[2];
-        c[3] = (float)x[3]; c[4] = (float)x[4]; c[5] = (float)x[5];
-        c[6] = (float)x[6]; c[7] = (float)x[7];
-        break;
-    }
-    case EC_I16: {
-        int16_t x[8];
-        ec_memcpy(x + 0, q0, 4); ec_memcpy(x + 2, q1, 4);
-        ec_memcpy(x + 4, q2, 4); ec_memcpy(x + 6, q3, 4);
-        c[0] = (float)x[0]; c[1] = (float)x[1]; c[2] = (float)x[2];
-        c[3] = (float)x[3]; c[4] = (float)x[4]; c[5] = (float)x[5];
-        c[6] = (float)x[6]; c[7] = (float)x[7];
-        break;
-    }
+#define EC__LOAD16(T)                                                   \
+    do {                                                                \
+        T x[8];                                                         \
+        int q;                                                          \
+        ec_memcpy(x + 0, q0, 4); ec_memcpy(x + 2, q1, 4);               \
+        ec_memcpy(x + 4, q2, 4); ec_memcpy(x + 6, q3, 4);               \
+        for (q = 0; q < 8; q++) c[q] = (float)x[q];                     \
+    } while (0)
+    case EC_U16: EC__LOAD16(uint16_t); break;
+    case EC_I16: EC__LOAD16(int16_t); break;
+#undef EC__LOAD16
     default:
         ec_memcpy(c + 0, q0, 8); ec_memcpy(c + 2, q1, 8);
         ec_memcpy(c + 4, q2, 8); ec_memcpy(c + 6, q3, 8);

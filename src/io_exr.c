@@ -23,6 +23,7 @@
 
 #include "endocast.h"
 #include "ec_io.h"
+#include "io_internal.h"
 
 #if defined(EC_WITH_EXR) && EC_WITH_EXR
 #include <openexr.h>
@@ -35,18 +36,6 @@
 #define EXR_NAME_MAX 255
 #define EXR_SHORT_NAME_MAX 31
 
-#if defined(__GNUC__)
-__attribute__((format(printf, 3, 4)))
-#endif
-static void exr_msg(char *msg, size_t msg_size, const char *fmt, ...)
-{
-    va_list ap;
-    if (msg == NULL || msg_size == 0)
-        return;
-    va_start(ap, fmt);
-    vsnprintf(msg, msg_size, fmt, ap);
-    va_end(ap);
-}
 
 #if EXR_BUILT
 
@@ -178,16 +167,16 @@ ec_status ec_io_write_exr(const char *path, int32_t width, int32_t height,
     int close_failed;
 
     if (path == NULL || n < 1 || names == NULL || planes == NULL) {
-        exr_msg(msg, msg_size, "ec_io_write_exr: NULL argument or n < 1");
+        ec__io_msg(msg, msg_size, "ec_io_write_exr: NULL argument or n < 1");
         return EC_EINVAL;
     }
     if (width < 1 || height < 1 || width > INT32_MAX / 4) {
-        exr_msg(msg, msg_size, "ec_io_write_exr: image size %dx%d",
+        ec__io_msg(msg, msg_size, "ec_io_write_exr: image size %dx%d",
                 (int)width, (int)height);
         return EC_EINVAL;
     }
     if ((size_t)width > SIZE_MAX / sizeof(float) / (size_t)height) {
-        exr_msg(msg, msg_size, "ec_io_write_exr: image size overflows");
+        ec__io_msg(msg, msg_size, "ec_io_write_exr: image size overflows");
         return EC_EOVERFLOW;
     }
     for (i = 0; i < n; ++i) {
@@ -195,13 +184,13 @@ ec_status ec_io_write_exr(const char *path, int32_t width, int32_t height,
         if (planes[i] == NULL)
             continue;
         if (names[i] == NULL || names[i][0] == '\0') {
-            exr_msg(msg, msg_size, "ec_io_write_exr: channel %d has no name",
+            ec__io_msg(msg, msg_size, "ec_io_write_exr: channel %d has no name",
                     (int)i);
             return EC_EINVAL;
         }
         len = strlen(names[i]);
         if (len > EXR_NAME_MAX) {
-            exr_msg(msg, msg_size,
+            ec__io_msg(msg, msg_size,
                     "ec_io_write_exr: channel name %d longer than %d", (int)i,
                     EXR_NAME_MAX);
             return EC_EINVAL;
@@ -210,7 +199,7 @@ ec_status ec_io_write_exr(const char *path, int32_t width, int32_t height,
             long_names = 1;
         for (j = 0; j < i; ++j)
             if (planes[j] != NULL && strcmp(names[j], names[i]) == 0) {
-                exr_msg(msg, msg_size,
+                ec__io_msg(msg, msg_size,
                         "ec_io_write_exr: channel name '%.40s' given twice",
                         names[i]);
                 return EC_EINVAL;
@@ -218,7 +207,7 @@ ec_status ec_io_write_exr(const char *path, int32_t width, int32_t height,
         used++;
     }
     if (used == 0) {
-        exr_msg(msg, msg_size, "ec_io_write_exr: every plane is NULL");
+        ec__io_msg(msg, msg_size, "ec_io_write_exr: every plane is NULL");
         return EC_EINVAL;
     }
 
@@ -226,7 +215,7 @@ ec_status ec_io_write_exr(const char *path, int32_t width, int32_t height,
     sink.pos = 0;
     sink.err = 0;
     if (sink.fp == NULL) {
-        exr_msg(msg, msg_size, "cannot open '%s' for writing: %s", path,
+        ec__io_msg(msg, msg_size, "cannot open '%s' for writing: %s", path,
                 strerror(errno));
         return EC_EIO;
     }
@@ -286,12 +275,12 @@ ec_status ec_io_write_exr(const char *path, int32_t width, int32_t height,
         ec_status st;
         if (sink.err != 0 || close_failed) {
             int err = sink.err > 0 ? sink.err : errno;
-            exr_msg(msg, msg_size, "writing EXR '%s' failed: %s", path,
+            ec__io_msg(msg, msg_size, "writing EXR '%s' failed: %s", path,
                     err > 0 ? strerror(err) : "write error");
             return EC_EIO;
         }
         st = exr_status_of(rv);
-        exr_msg(msg, msg_size, "writing EXR '%s' failed in %s: %s", path,
+        ec__io_msg(msg, msg_size, "writing EXR '%s' failed in %s: %s", path,
                 step, exr_get_error_code_as_string(rv));
         return st;
     }
@@ -303,7 +292,7 @@ ec_status ec_io_write_exr(const char *path, int32_t width, int32_t height,
     (void)n;
     (void)names;
     (void)planes;
-    exr_msg(msg, msg_size,
+    ec__io_msg(msg, msg_size,
             "the EXR writer was not built (OpenEXR was not found at build "
             "time: install libopenexr-dev and rebuild)");
     return EC_EUNSUPPORTED;

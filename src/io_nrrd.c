@@ -18,6 +18,7 @@
 
 #include "endocast.h"
 #include "ec_io.h"
+#include "io_internal.h"
 
 #if defined(EC_WITH_ZLIB) && EC_WITH_ZLIB
 #include <zlib.h>
@@ -68,18 +69,6 @@ enum {
     NF_SPACEDIM = 1u << 12
 };
 
-#if defined(__GNUC__)
-__attribute__((format(printf, 3, 4)))
-#endif
-static void nrrd_msg(char *msg, size_t msg_size, const char *fmt, ...)
-{
-    va_list ap;
-    if (msg == NULL || msg_size == 0)
-        return;
-    va_start(ap, fmt);
-    vsnprintf(msg, msg_size, fmt, ap);
-    va_end(ap);
-}
 
 /* ------------------------------------------------------------ helpers */
 
@@ -316,9 +305,9 @@ static ec_status nrrd_fail(const nrrd_err *e, ec_status s, const char *fmt,
     vsnprintf(detail, sizeof detail, fmt, ap);
     va_end(ap);
     if (e->line > 0)
-        nrrd_msg(e->msg, e->msg_size, "%s:%ld: %s", e->path, e->line, detail);
+        ec__io_msg(e->msg, e->msg_size, "%s:%ld: %s", e->path, e->line, detail);
     else
-        nrrd_msg(e->msg, e->msg_size, "%s: %s", e->path, detail);
+        ec__io_msg(e->msg, e->msg_size, "%s: %s", e->path, detail);
     return s;
 }
 
@@ -1123,7 +1112,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
     if (out != NULL)
         memset(out, 0, sizeof *out);
     if (path == NULL || out == NULL) {
-        nrrd_msg(msg, msg_size, "ec_io_read_nrrd: NULL argument");
+        ec__io_msg(msg, msg_size, "ec_io_read_nrrd: NULL argument");
         return EC_EINVAL;
     }
     memset(&h, 0, sizeof h);
@@ -1134,7 +1123,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
 
     hf = fopen(path, "rb");
     if (hf == NULL) {
-        nrrd_msg(msg, msg_size, "cannot open '%s': %s", path,
+        ec__io_msg(msg, msg_size, "cannot open '%s': %s", path,
                  strerror(errno));
         return EC_EIO;
     }
@@ -1211,7 +1200,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
         }
         df = fopen(data_path, "rb");
         if (df == NULL) {
-            nrrd_msg(msg, msg_size, "%s: cannot open data file '%s': %s",
+            ec__io_msg(msg, msg_size, "%s: cannot open data file '%s': %s",
                      path, data_path, strerror(errno));
             st = EC_EIO;
             goto done;
@@ -1322,38 +1311,38 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
     if (out != NULL)
         memset(out, 0, sizeof *out);
     if (path == NULL || dims == NULL || out == NULL) {
-        nrrd_msg(msg, msg_size, "ec_io_read_raw: NULL argument");
+        ec__io_msg(msg, msg_size, "ec_io_read_raw: NULL argument");
         return EC_EINVAL;
     }
     if (elem == 0) {
-        nrrd_msg(msg, msg_size, "ec_io_read_raw: unknown type %d",
+        ec__io_msg(msg, msg_size, "ec_io_read_raw: unknown type %d",
                  (int)type);
         return EC_EINVAL;
     }
     for (a = 0; a < 3; ++a) {
         if (dims[a] < 2) {
-            nrrd_msg(msg, msg_size, "ec_io_read_raw: dims[%d] = %d < 2", a,
+            ec__io_msg(msg, msg_size, "ec_io_read_raw: dims[%d] = %d < 2", a,
                      (int)dims[a]);
             return EC_EINVAL;
         }
         if (!nrrd_mul(nvox, (size_t)dims[a], &nvox)) {
-            nrrd_msg(msg, msg_size, "ec_io_read_raw: size overflows");
+            ec__io_msg(msg, msg_size, "ec_io_read_raw: size overflows");
             return EC_EOVERFLOW;
         }
         if (spacing != NULL && !isfinite(spacing[a])) {
-            nrrd_msg(msg, msg_size, "ec_io_read_raw: spacing[%d] not finite",
+            ec__io_msg(msg, msg_size, "ec_io_read_raw: spacing[%d] not finite",
                      a);
             return EC_ENONFINITE;
         }
     }
     if (!nrrd_mul(nvox, elem, &need)) {
-        nrrd_msg(msg, msg_size, "ec_io_read_raw: size overflows");
+        ec__io_msg(msg, msg_size, "ec_io_read_raw: size overflows");
         return EC_EOVERFLOW;
     }
 
     f = fopen(path, "rb");
     if (f == NULL) {
-        nrrd_msg(msg, msg_size, "cannot open '%s': %s", path,
+        ec__io_msg(msg, msg_size, "cannot open '%s': %s", path,
                  strerror(errno));
         return EC_EIO;
     }
@@ -1362,7 +1351,7 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
         long end = ftell(f);
         if (end >= 0 && (size_t)end != need) {
             fclose(f);
-            nrrd_msg(msg, msg_size,
+            ec__io_msg(msg, msg_size,
                      "%s: raw file has %ld bytes, %lu expected (%dx%dx%d "
                      "samples of %lu bytes)",
                      path, end, (unsigned long)need, (int)dims[0],
@@ -1373,13 +1362,13 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
     clearerr(f);
     if (fseek(f, 0, SEEK_SET) != 0) {
         fclose(f);
-        nrrd_msg(msg, msg_size, "%s: cannot seek", path);
+        ec__io_msg(msg, msg_size, "%s: cannot seek", path);
         return EC_EIO;
     }
     data = (unsigned char *)malloc(need);
     if (data == NULL) {
         fclose(f);
-        nrrd_msg(msg, msg_size, "out of memory (%lu bytes)",
+        ec__io_msg(msg, msg_size, "out of memory (%lu bytes)",
                  (unsigned long)need);
         return EC_ENOMEM;
     }
@@ -1389,10 +1378,10 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
         fclose(f);
         free(data);
         if (err) {
-            nrrd_msg(msg, msg_size, "%s: read error", path);
+            ec__io_msg(msg, msg_size, "%s: read error", path);
             return EC_EIO;
         }
-        nrrd_msg(msg, msg_size, "%s: raw file size is not %lu bytes", path,
+        ec__io_msg(msg, msg_size, "%s: raw file size is not %lu bytes", path,
                  (unsigned long)need);
         return EC_EFORMAT;
     }

@@ -21,6 +21,7 @@
 
 #include "endocast.h"
 #include "ec_io.h"
+#include "io_internal.h"
 
 #if defined(EC_WITH_PNG) && EC_WITH_PNG
 #include <png.h>
@@ -44,18 +45,6 @@ uint32_t ec_io_features(void)
     return f;
 }
 
-#if defined(__GNUC__)
-__attribute__((format(printf, 3, 4)))
-#endif
-static void png_msg(char *msg, size_t msg_size, const char *fmt, ...)
-{
-    va_list ap;
-    if (msg == NULL || msg_size == 0)
-        return;
-    va_start(ap, fmt);
-    vsnprintf(msg, msg_size, fmt, ap);
-    va_end(ap);
-}
 
 #if PNG_BUILT
 
@@ -113,7 +102,7 @@ static ec_status png_write8(const char *path, const unsigned char *pix,
 
     fp = fopen(path, "wb");
     if (fp == NULL) {
-        png_msg(msg, msg_size, "cannot open '%s' for writing: %s", path,
+        ec__io_msg(msg, msg_size, "cannot open '%s' for writing: %s", path,
                 strerror(errno));
         return EC_EIO;
     }
@@ -124,7 +113,7 @@ static ec_status png_write8(const char *path, const unsigned char *pix,
     if (png == NULL || info == NULL) {
         png_destroy_write_struct(&png, &info);
         fclose(fp);
-        png_msg(msg, msg_size, "out of memory creating the PNG writer");
+        ec__io_msg(msg, msg_size, "out of memory creating the PNG writer");
         return EC_ENOMEM;
     }
     failed = png_write_all(png, info, fp, pix, (png_uint_32)w,
@@ -141,10 +130,10 @@ static ec_status png_write8(const char *path, const unsigned char *pix,
         err = errno;
     if (failed || write_failed || close_failed) {
         if (failed)
-            png_msg(msg, msg_size, "writing PNG '%s' failed: %s", path,
+            ec__io_msg(msg, msg_size, "writing PNG '%s' failed: %s", path,
                     es.text[0] != '\0' ? es.text : "libpng error");
         else
-            png_msg(msg, msg_size, "writing PNG '%s' failed: %s", path,
+            ec__io_msg(msg, msg_size, "writing PNG '%s' failed: %s", path,
                     err != 0 ? strerror(err) : "write error");
         return EC_EIO;
     }
@@ -158,16 +147,16 @@ static ec_status png_check(const char *path, const void *data, int32_t w,
 {
     size_t n;
     if (path == NULL || data == NULL) {
-        png_msg(msg, msg_size, "%s: NULL argument", fn);
+        ec__io_msg(msg, msg_size, "%s: NULL argument", fn);
         return EC_EINVAL;
     }
     if (w < 1 || h < 1) {
-        png_msg(msg, msg_size, "%s: image size %dx%d", fn, (int)w, (int)h);
+        ec__io_msg(msg, msg_size, "%s: image size %dx%d", fn, (int)w, (int)h);
         return EC_EINVAL;
     }
     n = (size_t)w;
     if (n > SIZE_MAX / (size_t)h || n * (size_t)h > SIZE_MAX / channels / 4) {
-        png_msg(msg, msg_size, "%s: image size %dx%d overflows", fn, (int)w,
+        ec__io_msg(msg, msg_size, "%s: image size %dx%d overflows", fn, (int)w,
                 (int)h);
         return EC_EOVERFLOW;
     }
@@ -201,7 +190,7 @@ ec_status ec_io_write_png(const char *path, const float *rgba,
         return st;
     pix = (unsigned char *)malloc(bytes);
     if (pix == NULL) {
-        png_msg(msg, msg_size, "ec_io_write_png: out of memory");
+        ec__io_msg(msg, msg_size, "ec_io_write_png: out of memory");
         return EC_ENOMEM;
     }
     for (i = 0; i < bytes; ++i)
@@ -214,7 +203,7 @@ ec_status ec_io_write_png(const char *path, const float *rgba,
     (void)rgba;
     (void)width;
     (void)height;
-    png_msg(msg, msg_size,
+    ec__io_msg(msg, msg_size,
             "the PNG writer was not built (libpng was not found at build "
             "time: install libpng-dev and rebuild)");
     return EC_EUNSUPPORTED;
@@ -234,12 +223,12 @@ ec_status ec_io_write_png_gray(const char *path, const float *plane,
     if (st != EC_OK)
         return st;
     if (!isfinite(lo) || !isfinite(hi)) {
-        png_msg(msg, msg_size, "ec_io_write_png_gray: lo/hi not finite");
+        ec__io_msg(msg, msg_size, "ec_io_write_png_gray: lo/hi not finite");
         return EC_ENONFINITE;
     }
     pix = (unsigned char *)malloc(bytes);
     if (pix == NULL) {
-        png_msg(msg, msg_size, "ec_io_write_png_gray: out of memory");
+        ec__io_msg(msg, msg_size, "ec_io_write_png_gray: out of memory");
         return EC_ENOMEM;
     }
     for (i = 0; i < bytes; ++i) {
@@ -269,7 +258,7 @@ ec_status ec_io_write_png_gray(const char *path, const float *plane,
     (void)height;
     (void)lo;
     (void)hi;
-    png_msg(msg, msg_size,
+    ec__io_msg(msg, msg_size,
             "the PNG writer was not built (libpng was not found at build "
             "time: install libpng-dev and rebuild)");
     return EC_EUNSUPPORTED;

@@ -14,16 +14,10 @@
 
 #include "endocast.h"
 #include "ec_io.h"
+#include "io_internal.h"
 
-/* Longest accepted line (bytes, without the newline). */
-#define TEXT_LINE_MAX 4096
-/* Upper bound on the number of records, keeps size math trivially safe. */
-#define TEXT_RECORDS_MAX (1 << 24)
 
-#if defined(__GNUC__)
-__attribute__((format(printf, 3, 4)))
-#endif
-static void text_msg(char *msg, size_t msg_size, const char *fmt, ...)
+void ec__io_msg(char *msg, size_t msg_size, const char *fmt, ...)
 {
     va_list ap;
     if (msg == NULL || msg_size == 0)
@@ -32,6 +26,11 @@ static void text_msg(char *msg, size_t msg_size, const char *fmt, ...)
     vsnprintf(msg, msg_size, fmt, ap);
     va_end(ap);
 }
+/* Longest accepted line (bytes, without the newline). */
+#define TEXT_LINE_MAX 4096
+/* Upper bound on the number of records, keeps size math trivially safe. */
+#define TEXT_RECORDS_MAX (1 << 24)
+
 
 enum { LINE_OK = 1, LINE_EOF = 0, LINE_LONG = -1, LINE_ERR = -2,
        LINE_NUL = -3 };
@@ -132,19 +131,19 @@ static ec_status text_read_records(const char *path, int k,
     if (n_out != NULL)
         *n_out = 0;
     if (path == NULL || out == NULL || n_out == NULL) {
-        text_msg(msg, msg_size, "%s reader: NULL argument", what);
+        ec__io_msg(msg, msg_size, "%s reader: NULL argument", what);
         return EC_EINVAL;
     }
     f = fopen(path, "rb");
     if (f == NULL) {
-        text_msg(msg, msg_size, "cannot open %s file '%s': %s", what, path,
+        ec__io_msg(msg, msg_size, "cannot open %s file '%s': %s", what, path,
                  strerror(errno));
         return EC_EIO;
     }
     line = (char *)malloc(TEXT_LINE_MAX + 1);
     if (line == NULL) {
         fclose(f);
-        text_msg(msg, msg_size, "out of memory reading '%s'", path);
+        ec__io_msg(msg, msg_size, "out of memory reading '%s'", path);
         return EC_ENOMEM;
     }
 
@@ -158,19 +157,19 @@ static ec_status text_read_records(const char *path, int k,
             break;
         lineno++;
         if (r == LINE_LONG) {
-            text_msg(msg, msg_size, "%s:%ld: line longer than %d bytes",
+            ec__io_msg(msg, msg_size, "%s:%ld: line longer than %d bytes",
                      path, lineno, TEXT_LINE_MAX);
             st = EC_EFORMAT;
             break;
         }
         if (r == LINE_ERR) {
-            text_msg(msg, msg_size, "%s: read error after line %ld", path,
+            ec__io_msg(msg, msg_size, "%s: read error after line %ld", path,
                      lineno - 1);
             st = EC_EIO;
             break;
         }
         if (r == LINE_NUL) {
-            text_msg(msg, msg_size, "%s:%ld: NUL byte in a text line", path,
+            ec__io_msg(msg, msg_size, "%s:%ld: NUL byte in a text line", path,
                      lineno);
             st = EC_EFORMAT;
             break;
@@ -182,21 +181,21 @@ static ec_status text_read_records(const char *path, int k,
         if (pr == 0)
             continue;
         if (pr == -1) {
-            text_msg(msg, msg_size,
+            ec__io_msg(msg, msg_size,
                      "%s:%ld: expected %d numbers in a %s line", path,
                      lineno, k, what);
             st = EC_EFORMAT;
             break;
         }
         if (pr == -2) {
-            text_msg(msg, msg_size, "%s:%ld: non-finite number", path,
+            ec__io_msg(msg, msg_size, "%s:%ld: non-finite number", path,
                      lineno);
             st = EC_EFORMAT;
             break;
         }
         if (check_ascending && count > 0 &&
             !(v[0] > data[(count - 1) * (size_t)k])) {
-            text_msg(msg, msg_size,
+            ec__io_msg(msg, msg_size,
                      "%s:%ld: node values must be strictly ascending "
                      "(%g after %g)",
                      path, lineno, (double)v[0],
@@ -208,14 +207,14 @@ static ec_status text_read_records(const char *path, int k,
             size_t ncap = cap ? cap * 2 : 16;
             float *nd;
             if (ncap > TEXT_RECORDS_MAX) {
-                text_msg(msg, msg_size, "%s:%ld: more than %d records", path,
+                ec__io_msg(msg, msg_size, "%s:%ld: more than %d records", path,
                          lineno, TEXT_RECORDS_MAX);
                 st = EC_EOVERFLOW;
                 break;
             }
             nd = (float *)realloc(data, ncap * (size_t)k * sizeof(float));
             if (nd == NULL) {
-                text_msg(msg, msg_size, "out of memory reading '%s'", path);
+                ec__io_msg(msg, msg_size, "out of memory reading '%s'", path);
                 st = EC_ENOMEM;
                 break;
             }
@@ -229,7 +228,7 @@ static ec_status text_read_records(const char *path, int k,
     fclose(f);
 
     if (st == EC_OK && count < (size_t)min_records) {
-        text_msg(msg, msg_size, "%s: %s needs at least %d entr%s, found %lu",
+        ec__io_msg(msg, msg_size, "%s: %s needs at least %d entr%s, found %lu",
                  path, what, (int)min_records, min_records == 1 ? "y" : "ies",
                  (unsigned long)count);
         st = EC_EFORMAT;
