@@ -146,13 +146,16 @@ $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
 	    $(LDFLAGS) -lcmocka $(IO_LIBS) $(CORE_LIBS)
 
-check: features $(TESTS) $(TOOLS)
+check: features $(TESTS) $(TOOLS) $(SHARED)
 ifneq ($(HAVE_CMOCKA),1)
 	@echo "cmocka not found: apt-get install libcmocka-dev (or: make deps)"; exit 1
 endif
 	@fail=0; for t in $(TESTS); do \
 	    echo "== $$t"; EC_TOOLS=$(O) $$t || fail=1; done; \
 	    sh tests/cli_test.sh $(O) || fail=1; \
+	    if command -v python3 >/dev/null 2>&1; then \
+	        python3 examples/endocast_ctypes.py $(O)/$(SONAME) || fail=1; \
+	    else echo "ctypes: skipped (no python3)"; fi; \
 	    if [ $$fail -ne 0 ]; then echo "check: FAILED"; exit 1; fi; \
 	    echo "check: all test binaries passed"
 
