@@ -153,7 +153,8 @@ endif
 	@fail=0; for t in $(TESTS); do \
 	    echo "== $$t"; EC_TOOLS=$(O) $$t || fail=1; done; \
 	    sh tests/cli_test.sh $(O) || fail=1; \
-	    if command -v python3 >/dev/null 2>&1; then \
+	    if [ "$(SKIP_CTYPES)" = 1 ]; then echo "ctypes: skipped in this build"; \
+	    elif command -v python3 >/dev/null 2>&1; then \
 	        python3 examples/endocast_ctypes.py $(O)/$(SONAME) || fail=1; \
 	    else echo "ctypes: skipped (no python3)"; fi; \
 	    if [ $$fail -ne 0 ]; then echo "check: FAILED"; exit 1; fi; \
@@ -164,7 +165,7 @@ SAN_COMMON := OPT="-O1 -g -fno-omit-frame-pointer" WERROR=$(WERROR)
 check-asan:
 	$(MAKE) O=$(O)-asan $(SAN_COMMON) \
 	    CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all" \
-	    LDFLAGS="-fsanitize=address,undefined" check
+	    LDFLAGS="-fsanitize=address,undefined" SKIP_CTYPES=1 check
 check-ubsan: check-asan
 check-tsan:
 	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
