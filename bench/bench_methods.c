@@ -8,8 +8,9 @@
  *                 [--reps N] [--threads N] [--step MM] [--grid]
  *
  * Every frame is rendered by every method in turn (so that machine noise
- * hits all methods alike); a frame's time is the median of --reps runs,
- * and the table gives the median over frames. It also checks that the
+ * hits all methods alike); a frame's time is the best of --reps runs
+ * (interference from other work only ever adds time), and the table gives
+ * the median over frames. It also checks that the
  * lossless methods match brute force bit for bit and counts the pixels
  * where progressive_paper differs.
  */
@@ -127,7 +128,10 @@ static int run_methods(const scene *sc, int32_t leaf, int32_t ns, int32_t size,
                 }
                 rep_ms[rr] = fs.ms;
             }
-            fms[(size_t)m * frames + f] = median(rep_ms, reps);
+            /* best of the reps: interference from other tenants only ever
+             * adds time */
+            qsort(rep_ms, (size_t)reps, sizeof *rep_ms, cmp_d);
+            fms[(size_t)m * frames + f] = rep_ms[0];
             samples[m] += (double)fs.samples / frames;
             o = ec_render_output(r, EC_OUT_RGBA);
             z = ec_render_output(r, EC_OUT_DEPTH);
@@ -216,7 +220,7 @@ int main(int argc, char **argv)
         return 1;
     }
     cpu_name(cpu, sizeof cpu);
-    printf("# %s: %dx%dx%d, %dx%d image, fov 90, %d frames, median of %d reps, "
+    printf("# %s: %dx%dx%d, %dx%d image, fov 90, median over %d frames of the best of %d reps, "
            "%d thread(s), scalar kernel (no SIMD), %s, endocast %s\n",
            argv[1], (int)vd.nx, (int)vd.ny, (int)vd.nz, (int)size, (int)size,
            (int)frames, (int)reps, (int)(threads < 1 ? 1 : threads), cpu,
