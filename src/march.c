@@ -279,34 +279,104 @@ static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
     return jump_box(fr, r, k, b0, b1);
 }
 
-/* Cell c is transparent (its bit, at `bit` of its leaf block's words w):
- * jump over the aligned 2x2x2 group of cells of the leaf block holding it
- * when all 8 are transparent, else over the cell alone. */
-static int32_t jump_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
-                          const int32_t c[3], const uint64_t *w, size_t bit)
+/* Cell of sample k along axis a. */
+static inline int32_t cell_at(const ec__frame *fr, const ec__ray *r, int a,
+                              int32_t k)
+{
+    return ec__cell(coord(r, a, ec__sample_t(fr, k)), fr->n[a]);
+}
+
+/* First sample after k whose cell along axis a differs from c (the cell of
+ * sample k), or INT32_MAX if none before k_out. The float guess is checked
+ * on the samples themselves, so the result is exact: every sample in
+ * (k, result) has cell c on this axis. */
+static int32_t next_change(const ec__frame *fr, const ec__ray *r, int a,
+                           int32_t k, int32_t c)
+{
+    double plane, g;
+    int32_t kg, lo, hi, step;
+    if (r->ud[a] == 0.0f) return INT32_MAX;
+    plane = r->ud[a] > 0.0f ? (double)c + 1.0 : (double)c;
+    g = (plane - (double)r->ue[a]) * r->inv_ud[a];
+    if (!(g < (double)r->k_out)) kg = r->k_out;
+    else if (!(g > (double)k)) kg = k + 1;
+    else kg = (int32_t)g + 1;
+    if (kg >= r->k_out) {
+        if (cell_at(fr, r, a, r->k_out - 1) == c) return INT32_MAX;
+        kg = r->k_out - 1;
+    }
+    if (cell_at(fr, r, a, kg) == c) {
+        /* the change is later: gallop forward */
+        lo = kg;
+        step = 1;
+        for (;;) {
+            hi = lo + step;
+            if (hi >= r->k_out) {
+                hi = r->k_out - 1;
+                if (cell_at(fr, r, a, hi) == c) return INT32_MAX;
+                break;
+            }
+            if (cell_at(fr, r, a, hi) != c) break;
+            lo = hi;
+            step *= 2;
+        }
+    } else {
+        /* kg is past the change: gallop back towards k */
+        hi = kg;
+        step = 1;
+        for (;;) {
+            lo = hi - step;
+            if (lo <= k) {
+                lo = k;
+                break;
+            }
+            if (cell_at(fr, r, a, lo) == c) break;
+            hi = lo;
+            step *= 2;
+        }
+    }
+    /* cell(lo) == c, cell(hi) != c */
+    while (hi - lo > 1) {
+        int32_t mid = lo + (hi - lo) / 2;
+        if (cell_at(fr, r, a, mid) == c) lo = mid;
+        else hi = mid;
+    }
+    return hi;
+}
+
+/* Sample k lies in transparent cell c inside an opaque leaf block: walk
+ * cell by cell while the cells are transparent (jumping over transparent
+ * blocks on the way) and return the first sample in a cell that is not,
+ * or k_out. Each step moves to the first sample whose cell differs, found
+ * exactly per axis, so every sample passed over lies in a transparent
+ * cell. */
+static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
+                          int32_t c[3])
 {
     const ec__class *cl = fr->cls;
-    const int32_t B = fr->leaf;
-    int32_t b0[3], b1[3], l[3];
+    const int32_t B = fr->leaf, *nb = fr->pyr->nb[0];
+    int32_t nk[3];
     int a;
-    if (B & 1) return jump_box(fr, r, k, c, c);
-    for (a = 0; a < 3; a++) {
-        l[a] = cl->cmod[a][c[a] + 1] & ~1;
-        b0[a] = c[a] - (cl->cmod[a][c[a] + 1] & 1);
-        b1[a] = b0[a] + 1;
-        if (b1[a] > fr->nc[a] - 1) return jump_box(fr, r, k, c, c);
+    for (a = 0; a < 3; a++) nk[a] = next_change(fr, r, a, k, c[a]);
+    for (;;) {
+        int32_t kn = nk[0] < nk[1] ? nk[0] : nk[1];
+        size_t b, bit;
+        if (nk[2] < kn) kn = nk[2];
+        if (kn >= r->k_out) return r->k_out;
+        k = kn;
+        for (a = 0; a < 3; a++)
+            if (nk[a] == kn) c[a] = cell_at(fr, r, a, k);
+        b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
+            ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
+             (size_t)cl->cdiv[2][c[2] + 1]);
+        if (cl->blk_t[b]) return k;   /* the march jumps the block */
+        bit = (size_t)cl->cmod[0][c[0] + 1] + (size_t)B *
+              ((size_t)cl->cmod[1][c[1] + 1] + (size_t)B *
+               (size_t)cl->cmod[2][c[2] + 1]);
+        if (!ec__bit(cl->cell_t + b * (size_t)cl->wpb, bit)) return k;
+        for (a = 0; a < 3; a++)
+            if (nk[a] == kn) nk[a] = next_change(fr, r, a, k, c[a]);
     }
-    {
-        size_t base = (size_t)l[0] + (size_t)B * ((size_t)l[1] + (size_t)B * l[2]);
-        size_t sy = (size_t)B, sz = (size_t)B * B;
-        if (ec__bit(w, base) && ec__bit(w, base + 1) &&
-            ec__bit(w, base + sy) && ec__bit(w, base + sy + 1) &&
-            ec__bit(w, base + sz) && ec__bit(w, base + sz + 1) &&
-            ec__bit(w, base + sz + sy) && ec__bit(w, base + sz + sy + 1))
-            return jump_box(fr, r, k, b0, b1);
-    }
-    (void)bit;
-    return jump_box(fr, r, k, c, c);
 }
 
 /* -------------------------------------------------------------- march */
@@ -357,9 +427,8 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
                 size_t bit = (size_t)cl->cmod[0][c[0] + 1] + (size_t)B *
                              ((size_t)cl->cmod[1][c[1] + 1] + (size_t)B *
                               (size_t)cl->cmod[2][c[2] + 1]);
-                const uint64_t *w = ct + b * (size_t)cl->wpb;
-                if (ec__bit(w, bit)) {
-                    k = jump_cells(fr, r, k, c, w, bit);
+                if (ec__bit(ct + b * (size_t)cl->wpb, bit)) {
+                    k = walk_cells(fr, r, k, c);
                     continue;
                 }
             }
