@@ -568,10 +568,8 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
         fr->nc[a] = v->n[a] - 1;
     }
     fr->method = st->method;
-    fr->ns = st->ns;
     fr->w = r->w;
     fr->h = r->h;
-    fr->outputs = r->outputs;
     fr->rgba = r->rgba;
     fr->z = r->z;
     fr->s = r->s;
@@ -693,7 +691,6 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
         job.s = interval;
         job.first = l == 0;
         job.pass = 1;
-        r->fr.interval = interval;
         r->fr.last_level = l == n_levels - 1;
         if (st.method == EC_PROGRESSIVE_PAPER && l > 0) {
             double a0 = 2.0 * atan(2.0 * interval * (double)r->fr.cam.t /

@@ -69,7 +69,6 @@ typedef struct ec__frame {
     float a_stop;          /* 1 - eps */
     float s_min;
     int32_t method;
-    int32_t ns;
     int32_t corridors;     /* 1: corridor starts are valid this frame */
     double eta;            /* slack for float rounding, in cells: corridors
                               keep the separation below 1 - eta cells (or
@@ -77,7 +76,6 @@ typedef struct ec__frame {
     double t_cap_v;        /* cell corridor DDA stops here */
     double t_cap_b;        /* block corridor DDA stops here */
     double t_far;          /* no in-domain point is farther from the eye */
-    uint32_t outputs;
     int32_t w, h;
     float *rgba, *z, *s;   /* outputs (NULL if not requested) */
     float *dv, *db;        /* per pixel: corridor lengths, or the paper's
@@ -86,7 +84,6 @@ typedef struct ec__frame {
                               that later levels read (3 floats a pixel) */
     int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
     /* current level */
-    int32_t interval;
     int32_t last_level;
     double r_v, r_b;       /* progressive_paper criteria of this level */
 } ec__frame;
