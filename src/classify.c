@@ -61,7 +61,7 @@ static int range_solid(const ec__tfmap *tf, const ec__class *c, float lo,
 }
 
 ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
-                          ec__class *c)
+                          int32_t n_workers, ec__class *c)
 {
     size_t npb, nb, bits;
     int a;
@@ -74,7 +74,9 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
     {
         int32_t mx = pyr->leaf + 2;
         for (a = 0; a < 3; a++) mx = c->pb[a] > mx ? c->pb[a] : mx;
-        c->scratch_line = (uint8_t *)ec__calloc(ctx, (size_t)mx + 2, 1);
+        c->line_size = (size_t)mx + 2;
+        c->scratch_line = (uint8_t *)ec__calloc(ctx, (size_t)n_workers,
+                                                c->line_size);
     }
     if (!c->blk_t || !c->blk_n || !c->scratch_line) goto oom;
     bits = (size_t)pyr->leaf * pyr->leaf * pyr->leaf;
@@ -98,8 +100,10 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
     }
     if (cells) {
         size_t e1 = (size_t)pyr->leaf + 1, e2 = (size_t)pyr->leaf + 2;
-        c->scratch_id = (int32_t *)ec__calloc(ctx, e1 * e1 * e1, sizeof(int32_t));
-        c->scratch_t = (uint8_t *)ec__calloc(ctx, e2 * e2 * e2, 1);
+        c->scratch_id = (int32_t *)ec__calloc(ctx, (size_t)n_workers * e1 * e1 * e1,
+                                              sizeof(int32_t));
+        c->scratch_t = (uint8_t *)ec__calloc(ctx, (size_t)n_workers * e2 * e2 * e2,
+                                             1);
         if (!c->scratch_id || !c->scratch_t) goto oom;
         c->cell_t = (uint64_t *)ec__calloc(ctx, nb * (size_t)c->wpb, 8);
         c->cell_n = (uint64_t *)ec__calloc(ctx, npb * (size_t)c->wpb, 8);
@@ -182,112 +186,136 @@ static int cell_clear(const ec_pyramid *pyr, const ec__class *c, int32_t x,
     return ec__cellbit(c, c->cell_t, pyr->nb[0], 0, pyr->leaf, x, y, z);
 }
 
-static void classify_cells(const ec_pyramid *pyr, const ec__tfmap *tf,
-                           ec__class *c)
+typedef struct cls_job {
+    const ec_pyramid *pyr;
+    const ec__tfmap *tf;
+    ec__class *c;
+} cls_job;
+
+/* Cell transparency of the leaf blocks of slab bk (pool job: slabs write
+ * disjoint words). */
+static void cells_t_slab(void *arg, int32_t worker, int32_t bk)
 {
+    const cls_job *jb = (const cls_job *)arg;
+    const ec_pyramid *pyr = jb->pyr;
+    const ec__tfmap *tf = jb->tf;
+    ec__class *c = jb->c;
     const ec_volume *vol = pyr->vol;
     const int32_t *nc = pyr->nc, B = pyr->leaf, *nb = pyr->nb[0];
     const int32_t bits = B * B * B, wpb = c->wpb;
-    int32_t bi, bj, bk, i, j, k;
+    int32_t bi, bj, i, j, k;
     size_t b;
-    /* cell transparency, a leaf block at a time */
-    for (bk = 0; bk < nb[2]; bk++)
-        for (bj = 0; bj < nb[1]; bj++)
-            for (bi = 0; bi < nb[0]; bi++) {
-                const float *mm;
-                uint64_t *w;
-                b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
-                mm = pyr->mm + 2 * b;
-                w = c->cell_t + b * (size_t)wpb;
-                if (c->blk_t[b]) {
-                    fill_block(w, wpb, bits, 1);
-                } else if (range_solid(tf, c, mm[0], mm[1])) {
-                    fill_block(w, wpb, bits, 0);
-                } else {
-                    int32_t i0 = bi * B, j0 = bj * B, k0 = bk * B;
-                    int32_t ei = nc[0] - i0 < B ? nc[0] - i0 : B;
-                    int32_t ej = nc[1] - j0 < B ? nc[1] - j0 : B;
-                    int32_t ek = nc[2] - k0 < B ? nc[2] - k0 : B;
-                    int32_t E = B + 1, *id = c->scratch_id;
-                    fill_block(w, wpb, bits, 0);
-                    /* run ids of the block's voxels [0, e] per axis */
-                    for (k = 0; k <= ek; k++)
-                        for (j = 0; j <= ej; j++)
-                            for (i = 0; i <= ei; i++)
-                                id[i + E * (j + E * k)] = value_run(
-                                    tf, c->zrun, c->margin,
-                                    ec__voxel(vol, i0 + i, j0 + j, k0 + k));
-                    for (k = 0; k < ek; k++)
-                        for (j = 0; j < ej; j++)
-                            for (i = 0; i < ei; i++) {
-                                const int32_t *q = id + i + E * (j + E * k);
-                                int32_t r0 = q[0];
-                                size_t bit;
-                                if (r0 == 0 || q[1] != r0 || q[E] != r0 ||
-                                    q[E + 1] != r0 || q[E * E] != r0 ||
-                                    q[E * E + 1] != r0 || q[E * E + E] != r0 ||
-                                    q[E * E + E + 1] != r0)
-                                    continue;
-                                bit = (size_t)i + (size_t)B *
-                                      ((size_t)j + (size_t)B * k);
-                                w[bit >> 6] |= (uint64_t)1 << (bit & 63);
-                            }
-                }
-            }
-    /* neighbourhood bits, a padded block at a time. A block with the NB
-     * bit has all cells set; a solid real block has none (each of its
-     * cells is itself opaque); others are computed cell by cell. */
-    for (bk = -1; bk <= nb[2]; bk++)
-        for (bj = -1; bj <= nb[1]; bj++)
-            for (bi = -1; bi <= nb[0]; bi++) {
-                size_t pbi = (size_t)(bi + 1) + (size_t)c->pb[0] *
-                             ((size_t)(bj + 1) + (size_t)c->pb[1] * (bk + 1));
-                uint64_t *w = c->cell_n + pbi * (size_t)wpb;
-                int real = bi >= 0 && bj >= 0 && bk >= 0 && bi < nb[0] &&
-                           bj < nb[1] && bk < nb[2];
-                if (c->blk_n[pbi]) {
-                    fill_block(w, wpb, bits, 1);
-                    continue;
-                }
+    for (bj = 0; bj < nb[1]; bj++)
+        for (bi = 0; bi < nb[0]; bi++) {
+            const float *mm;
+            uint64_t *w;
+            b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
+            mm = pyr->mm + 2 * b;
+            w = c->cell_t + b * (size_t)wpb;
+            if (c->blk_t[b]) {
+                fill_block(w, wpb, bits, 1);
+            } else if (range_solid(tf, c, mm[0], mm[1])) {
                 fill_block(w, wpb, bits, 0);
-                if (real) {
-                    b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
-                    {
-                        const uint64_t *t = c->cell_t + b * (size_t)wpb;
-                        int32_t q, any = 0;
-                        for (q = 0; q < wpb; q++) any |= t[q] != 0;
-                        if (!any) continue;
-                    }
-                }
-                {
-                    /* cell bits of the block and a one-cell border */
-                    const int32_t E = B + 2;
-                    uint8_t *t = c->scratch_t;
-                    int32_t x0 = bi * B - 1, y0 = bj * B - 1, z0 = bk * B - 1;
-                    for (k = 0; k < E; k++)
-                        for (j = 0; j < E; j++)
-                            for (i = 0; i < E; i++)
-                                t[i + E * (j + E * k)] = (uint8_t)cell_clear(
-                                    pyr, c, x0 + i, y0 + j, z0 + k);
-                    {
-                        int32_t dd[3];
-                        dd[0] = dd[1] = dd[2] = E;
-                        erode3(t, dd, c->scratch_line);
-                    }
-                    for (k = 1; k <= B; k++)
-                        for (j = 1; j <= B; j++)
-                            for (i = 1; i <= B; i++) {
-                                size_t bit;
-                                if (!t[i + E * (j + E * k)]) continue;
-                                bit = (size_t)(i - 1) + (size_t)B *
-                                      ((size_t)(j - 1) + (size_t)B * (k - 1));
-                                w[bit >> 6] |= (uint64_t)1 << (bit & 63);
-                            }
-                }
+            } else {
+                int32_t i0 = bi * B, j0 = bj * B, k0 = bk * B;
+                int32_t ei = nc[0] - i0 < B ? nc[0] - i0 : B;
+                int32_t ej = nc[1] - j0 < B ? nc[1] - j0 : B;
+                int32_t ek = nc[2] - k0 < B ? nc[2] - k0 : B;
+                int32_t E = B + 1;
+                int32_t *id = c->scratch_id + (size_t)worker * E * E * E;
+                fill_block(w, wpb, bits, 0);
+                /* run ids of the block's voxels [0, e] per axis */
+                for (k = 0; k <= ek; k++)
+                    for (j = 0; j <= ej; j++)
+                        for (i = 0; i <= ei; i++)
+                            id[i + E * (j + E * k)] = value_run(
+                                tf, c->zrun, c->margin,
+                                ec__voxel(vol, i0 + i, j0 + j, k0 + k));
+                for (k = 0; k < ek; k++)
+                    for (j = 0; j < ej; j++)
+                        for (i = 0; i < ei; i++) {
+                            const int32_t *q = id + i + E * (j + E * k);
+                            int32_t r0 = q[0];
+                            size_t bit;
+                            if (r0 == 0 || q[1] != r0 || q[E] != r0 ||
+                                q[E + 1] != r0 || q[E * E] != r0 ||
+                                q[E * E + 1] != r0 || q[E * E + E] != r0 ||
+                                q[E * E + E + 1] != r0)
+                                continue;
+                            bit = (size_t)i + (size_t)B *
+                                  ((size_t)j + (size_t)B * k);
+                            w[bit >> 6] |= (uint64_t)1 << (bit & 63);
+                        }
             }
+        }
 }
 
-void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c)
+/* Neighbourhood bits of the padded blocks of slab item - 1, a block at a
+ * time: a block with the NB bit has all cells set; a solid real block has
+ * none (each of its cells is itself opaque); others are computed cell by
+ * cell from the transparency bits of the block and a one-cell border
+ * (pool job, after every cells_t_slab). */
+static void cells_n_slab(void *arg, int32_t worker, int32_t item)
+{
+    const cls_job *jb = (const cls_job *)arg;
+    const ec_pyramid *pyr = jb->pyr;
+    ec__class *c = jb->c;
+    const int32_t B = pyr->leaf, *nb = pyr->nb[0];
+    const int32_t bits = B * B * B, wpb = c->wpb, bk = item - 1;
+    int32_t bi, bj, i, j, k;
+    size_t b;
+    for (bj = -1; bj <= nb[1]; bj++)
+        for (bi = -1; bi <= nb[0]; bi++) {
+            size_t pbi = (size_t)(bi + 1) + (size_t)c->pb[0] *
+                         ((size_t)(bj + 1) + (size_t)c->pb[1] * (bk + 1));
+            uint64_t *w = c->cell_n + pbi * (size_t)wpb;
+            int real = bi >= 0 && bj >= 0 && bk >= 0 && bi < nb[0] &&
+                       bj < nb[1] && bk < nb[2];
+            if (c->blk_n[pbi]) {
+                fill_block(w, wpb, bits, 1);
+                continue;
+            }
+            fill_block(w, wpb, bits, 0);
+            if (real) {
+                b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
+                {
+                    const uint64_t *t = c->cell_t + b * (size_t)wpb;
+                    int32_t q, any = 0;
+                    for (q = 0; q < wpb; q++) any |= t[q] != 0;
+                    if (!any) continue;
+                }
+            }
+            {
+                /* cell bits of the block and a one-cell border */
+                const int32_t E = B + 2;
+                uint8_t *t = c->scratch_t + (size_t)worker * E * E * E;
+                int32_t x0 = bi * B - 1, y0 = bj * B - 1, z0 = bk * B - 1;
+                for (k = 0; k < E; k++)
+                    for (j = 0; j < E; j++)
+                        for (i = 0; i < E; i++)
+                            t[i + E * (j + E * k)] = (uint8_t)cell_clear(
+                                pyr, c, x0 + i, y0 + j, z0 + k);
+                {
+                    int32_t dd[3];
+                    dd[0] = dd[1] = dd[2] = E;
+                    erode3(t, dd, c->scratch_line +
+                                      (size_t)worker * c->line_size);
+                }
+                for (k = 1; k <= B; k++)
+                    for (j = 1; j <= B; j++)
+                        for (i = 1; i <= B; i++) {
+                            size_t bit;
+                            if (!t[i + E * (j + E * k)]) continue;
+                            bit = (size_t)(i - 1) + (size_t)B *
+                                  ((size_t)(j - 1) + (size_t)B * (k - 1));
+                            w[bit >> 6] |= (uint64_t)1 << (bit & 63);
+                        }
+            }
+        }
+}
+
+void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
+                  ec__pool *pool)
 {
     int32_t l, i, j, k;
     size_t b;
@@ -327,5 +355,12 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c)
                     (uint8_t)v;
             }
     erode3(c->blk_n, c->pb, c->scratch_line);
-    if (c->cell_t) classify_cells(pyr, tf, c);
+    if (c->cell_t) {
+        cls_job jb;
+        jb.pyr = pyr;
+        jb.tf = tf;
+        jb.c = c;
+        ec__pool_run(pool, cells_t_slab, &jb, nb[2]);
+        ec__pool_run(pool, cells_n_slab, &jb, nb[2] + 2);
+    }
 }

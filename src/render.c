@@ -156,7 +156,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         (need_aux && (!r->dv || !r->db)) || (need_cells && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
-    if (ec__class_alloc(ctx, pyr, need_cells, &r->cls) != EC_OK) goto oom;
+    if (ec__class_alloc(ctx, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
+        goto oom;
     st = ec__pool_create(ctx, r->n_threads, &r->pool);
     if (st != EC_OK) {
         int32_t nt = r->n_threads;
@@ -266,7 +267,7 @@ static void prepare_tf(ec_render *r, double dt, double lref)
                              ((double)r->tf_hi - (double)r->tf_lo));
     r->fr.tf.xmax = (float)(r->tf_m - 1);
     if (!same) {
-        ec__classify(r->pyr, &r->fr.tf, &r->cls);
+        ec__classify(r->pyr, &r->fr.tf, &r->cls, r->pool);
         r->class_valid = 1;
     }
 }

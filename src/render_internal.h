@@ -29,9 +29,11 @@ typedef struct ec__class {
     int32_t *zrun;         /* per entry: id (>= 1) of its run of zero
                               opacities, 0 where non-zero; m entries */
     float margin;          /* widening of every scalar range (see classify.c) */
-    int32_t *scratch_id;   /* (B+1)^3 run ids of one block's voxels */
-    uint8_t *scratch_t;    /* (B+2)^3 cell bits around one block */
-    uint8_t *scratch_line; /* one grid line for the separable erosion */
+    int32_t *scratch_id;   /* per worker: (B+1)^3 run ids of one block's
+                              voxels */
+    uint8_t *scratch_t;    /* per worker: (B+2)^3 cell bits around a block */
+    uint8_t *scratch_line; /* per worker: one grid line for the erosion */
+    size_t line_size;
 } ec__class;
 
 static inline int ec__bit(const uint64_t *b, size_t i)
@@ -134,10 +136,12 @@ int32_t ec__first_k_at_or_after(const ec__frame *fr, double t);
 
 /* classify.c */
 ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
-                          int cells, ec__class *c);
+                          int cells, int32_t n_workers, ec__class *c);
 void ec__class_free(const ec_ctx *ctx, ec__class *c);
 /* Classifies blocks (and cells when allocated) for a corrected table. */
-void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c);
+struct ec__pool;
+void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
+                  struct ec__pool *pool);
 
 /* sched.c */
 typedef struct ec__pool ec__pool;
