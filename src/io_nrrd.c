@@ -162,36 +162,6 @@ static int nrrd_mul(size_t a, size_t b, size_t *out)
     return 1;
 }
 
-enum { LINE_OK = 1, LINE_EOF = 0, LINE_LONG = -1, LINE_ERR = -2,
-       LINE_NUL = -3 };
-
-/* One header line into buf (newline and a trailing CR removed). */
-static int nrrd_read_line(FILE *f, char *buf, size_t cap)
-{
-    size_t len = 0;
-    int c;
-    int any = 0;
-    int nul = 0;
-
-    while ((c = fgetc(f)) != EOF) {
-        any = 1;
-        if (c == '\n')
-            break;
-        if (c == '\0')
-            nul = 1;
-        if (len + 1 >= cap)
-            return LINE_LONG;
-        buf[len++] = (char)c;
-    }
-    if (ferror(f))
-        return LINE_ERR;
-    if (!any)
-        return LINE_EOF;
-    if (len > 0 && buf[len - 1] == '\r')
-        len--;
-    buf[len] = '\0';
-    return nul ? LINE_NUL : LINE_OK;
-}
 
 /* Parses a decimal integer token at *pp (white space before it skipped);
  * the token must end at white space or the end of the string. */
@@ -1135,7 +1105,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
 
     /* Magic. */
     e.line = 1;
-    r = nrrd_read_line(hf, line, NRRD_LINE_MAX + 1);
+    r = ec__io_read_line(hf, line, NRRD_LINE_MAX + 1, 0);
     if (r == LINE_ERR) {
         st = nrrd_fail(&e, EC_EIO, "read error");
         goto done;
@@ -1150,7 +1120,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
     /* Fields until a blank line (attached data follow it) or the end. */
     for (;;) {
         e.line++;
-        r = nrrd_read_line(hf, line, NRRD_LINE_MAX + 1);
+        r = ec__io_read_line(hf, line, NRRD_LINE_MAX + 1, 0);
         if (r == LINE_EOF)
             break;
         if (r == LINE_LONG) {

@@ -32,12 +32,7 @@ void ec__io_msg(char *msg, size_t msg_size, const char *fmt, ...)
 #define TEXT_RECORDS_MAX (1 << 24)
 
 
-enum { LINE_OK = 1, LINE_EOF = 0, LINE_LONG = -1, LINE_ERR = -2,
-       LINE_NUL = -3 };
-
-/* Reads one line into buf (NUL-terminated, newline and a trailing CR
- * removed). LINE_EOF only when nothing at all was read. */
-static int text_read_line(FILE *f, char *buf, size_t cap)
+int ec__io_read_line(FILE *f, char *buf, size_t cap, int swallow)
 {
     size_t len = 0;
     int c;
@@ -51,9 +46,7 @@ static int text_read_line(FILE *f, char *buf, size_t cap)
         if (c == '\0')
             nul = 1;
         if (len + 1 >= cap) {
-            /* Swallow the rest of the line so that the caller may report
-             * the line number; the result is an error anyway. */
-            while ((c = fgetc(f)) != EOF && c != '\n') {
+            while (swallow && (c = fgetc(f)) != EOF && c != '\n') {
             }
             return LINE_LONG;
         }
@@ -150,7 +143,7 @@ static ec_status text_read_records(const char *path, int k,
     for (;;) {
         float v[16];
         char *hash;
-        int r = text_read_line(f, line, TEXT_LINE_MAX + 1);
+        int r = ec__io_read_line(f, line, TEXT_LINE_MAX + 1, 1);
         int pr;
 
         if (r == LINE_EOF)
