@@ -138,49 +138,6 @@ static void rtf_eval(const rtf *T, float v, float out[4])
         out[c] = w1 * T->E[4 * mi + c] + w * T->E[4 * mi + 4 + c];
 }
 
-/* Reference camera, SPEC 3. */
-typedef struct rcam {
-    float e[3], f[3], r[3], u[3], t, a;
-    int32_t w, h;
-} rcam;
-
-static void normalize3(float v[3])
-{
-    float l = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    v[0] /= l;
-    v[1] /= l;
-    v[2] /= l;
-}
-
-static void cross3(const float a[3], const float b[3], float o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static void rcam_init(rcam *c, const ec_camera *cam, int32_t w, int32_t h)
-{
-    memcpy(c->e, cam->eye, sizeof c->e);
-    memcpy(c->f, cam->forward, sizeof c->f);
-    normalize3(c->f);
-    cross3(c->f, cam->up, c->r);
-    normalize3(c->r);
-    cross3(c->r, c->f, c->u);
-    c->t = (float)tan((double)cam->fov_deg * 3.14159265358979323846 / 360.0);
-    c->a = (float)w / (float)h;
-    c->w = w;
-    c->h = h;
-}
-
-static void rcam_dir(const rcam *c, int32_t x, int32_t y, float d[3])
-{
-    float px = (2.0f * ((float)x + 0.5f) / (float)c->w - 1.0f) * c->t * c->a;
-    float py = (1.0f - 2.0f * ((float)y + 0.5f) / (float)c->h) * c->t;
-    int a;
-    for (a = 0; a < 3; a++) d[a] = c->f[a] + px * c->r[a] + py * c->u[a];
-    normalize3(d);
-}
 
 typedef struct rset {
     float dt, eps, tmax;
