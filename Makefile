@@ -90,7 +90,7 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
-        gates nothreads headers \
+        gates nothreads headers fuzz \
         demo bench deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
@@ -195,6 +195,16 @@ symbols: $(SHARED)
 	@bad=$$(nm -D --defined-only $(SHARED) | awk '{print $$3}' | grep -v '^ec_' | grep -v '^_' ); \
 	    if [ -n "$$bad" ]; then echo "exported non-ec_ symbols: $$bad"; exit 1; fi; \
 	    echo "symbols: only ec_* exported"
+
+# libFuzzer run over the NRRD reader (clang): FUZZ_SECONDS=60 by default.
+FUZZ_SECONDS ?= 60
+fuzz:
+	@mkdir -p $(O)/fuzz
+	clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude -Isrc \
+	    $(IO_CFLAGS) tests/fuzz/fuzz_nrrd.c src/io_nrrd.c src/io_text.c \
+	    src/io_png.c src/io_exr.c -o $(O)/fuzz/fuzz_nrrd $(IO_LIBS) -lm
+	mkdir -p $(O)/fuzz/corpus && cp tests/fuzz/corpus/* $(O)/fuzz/corpus/
+	$(O)/fuzz/fuzz_nrrd -max_total_time=$(FUZZ_SECONDS) -max_len=4096 $(O)/fuzz/corpus
 
 bench: $(BENCHES) $(TOOLS)
 	sh bench/run.sh $(O)
