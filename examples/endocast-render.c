@@ -177,14 +177,14 @@ static int parse_int(const char *s, long lo, long hi, int32_t *out)
     return 1;
 }
 
-/* "X,Y,Z" of finite numbers. */
-static int parse_vec3(const char *s, float v[3])
+/* Splits "A,B,C" (exactly three comma-separated fields) into buf, which
+ * must hold 256 bytes; part[i] points at field i. */
+static int split3(const char *s, char *buf, char *part[3])
 {
-    char buf[256];
     char *p, *q;
     int i;
     size_t n = strlen(s);
-    if (n == 0 || n >= sizeof buf) return 0;
+    if (n == 0 || n >= 256) return 0;
     memcpy(buf, s, n + 1);
     p = buf;
     for (i = 0; i < 3; i++) {
@@ -195,32 +195,30 @@ static int parse_vec3(const char *s, float v[3])
         } else if (q != NULL) {
             return 0;
         }
-        if (!parse_float(p, &v[i])) return 0;
+        part[i] = p;
         p = q + 1;
     }
     return 1;
 }
 
+/* "X,Y,Z" of finite numbers. */
+static int parse_vec3(const char *s, float v[3])
+{
+    char buf[256], *part[3];
+    int i;
+    if (!split3(s, buf, part)) return 0;
+    for (i = 0; i < 3; i++)
+        if (!parse_float(part[i], &v[i])) return 0;
+    return 1;
+}
+
 static int parse_ivec3(const char *s, long lo, long hi, int32_t v[3])
 {
-    char buf[256];
-    char *p, *q;
+    char buf[256], *part[3];
     int i;
-    size_t n = strlen(s);
-    if (n == 0 || n >= sizeof buf) return 0;
-    memcpy(buf, s, n + 1);
-    p = buf;
-    for (i = 0; i < 3; i++) {
-        q = strchr(p, ',');
-        if (i < 2) {
-            if (q == NULL) return 0;
-            *q = '\0';
-        } else if (q != NULL) {
-            return 0;
-        }
-        if (!parse_int(p, lo, hi, &v[i])) return 0;
-        p = q + 1;
-    }
+    if (!split3(s, buf, part)) return 0;
+    for (i = 0; i < 3; i++)
+        if (!parse_int(part[i], lo, hi, &v[i])) return 0;
     return 1;
 }
 
