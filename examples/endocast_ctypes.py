@@ -43,7 +43,8 @@ class Settings(C.Structure):
                 ("step", C.c_float), ("ert_eps", C.c_float), ("t_max", C.c_float),
                 ("shade", C.c_int32), ("ka", C.c_float), ("kd", C.c_float),
                 ("ks", C.c_float), ("shininess", C.c_float), ("k1", C.c_float),
-                ("k2", C.c_float)]
+                ("k2", C.c_float), ("isa", C.c_int32), ("interp", C.c_int32),
+                ("precision", C.c_int32), ("max_level", C.c_int32)]
 
 
 def main(path):

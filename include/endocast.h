@@ -225,14 +225,51 @@ enum {
     EC_IDEAL = 2,              /* start at the known first non-empty sample
                                   (found by an untimed brute pre-pass) */
     EC_PROGRESSIVE_PAPER = 3,  /* Ra, Kim & Kwon 2005, eq. (1)-(5) */
-    EC_PROGRESSIVE = 4         /* progressive, provably lossless (default) */
+    EC_PROGRESSIVE = 4,        /* progressive, provably lossless (default) */
+    EC_DISTANCE = 5            /* empty-space skipping with a distance map of
+                                  the current TF (Wan et al. 1999) */
 };
+#define EC_N_METHODS 6
 
 /* Output buffers, a bit each (ec_render_desc.outputs). */
 enum {
     EC_OUT_RGBA = 1u << 0,   /* 4 floats a pixel, premultiplied */
     EC_OUT_DEPTH = 1u << 1,  /* Z: t of the first non-empty sample, +inf */
-    EC_OUT_SKIP = 1u << 2    /* S: t of the first evaluated sample, +inf */
+    EC_OUT_SKIP = 1u << 2,   /* S: t of the first evaluated sample, +inf */
+    EC_OUT_ALPHA = 1u << 3   /* A alone, 1 float a pixel: with EC_OUT_RGBA
+                                absent no colour or shading work is done */
+};
+
+/* Instruction sets of the sampling loop (ec_settings.isa). Every one gives
+ * the scalar path's image bit for bit. */
+enum {
+    EC_ISA_AUTO = 0,    /* the best one this CPU supports */
+    EC_ISA_SCALAR = 1,  /* portable C, the reference */
+    EC_ISA_SSE41 = 2,   /* x86 SSE4.1 */
+    EC_ISA_AVX2 = 3     /* x86 AVX2 */
+};
+
+/* 1 if this build and CPU can run isa (EC_ISA_AUTO and EC_ISA_SCALAR always
+ * can), else 0. */
+EC_API int32_t ec_isa_supported(int32_t isa);
+/* The ISA EC_ISA_AUTO resolves to here. */
+EC_API int32_t ec_isa_best(void);
+/* "auto", "scalar", "sse41", "avx2" or NULL; and the reverse (EC_EINVAL if
+ * unknown). */
+EC_API const char *ec_isa_name(int32_t isa);
+EC_API ec_status ec_isa_from_name(const char *name, int32_t *isa);
+
+/* Interpolation (ec_settings.interp). */
+enum {
+    EC_INTERP_TRILINEAR = 0,  /* SPEC section 1 */
+    EC_INTERP_NEAREST = 1     /* the voxel nearest to the sample point */
+};
+
+/* Precision of compositing (ec_settings.precision). */
+enum {
+    EC_PRECISION_FLOAT = 0,   /* SPEC section 5 in float */
+    EC_PRECISION_DOUBLE = 1   /* C and A accumulated in double: a reference
+                                 for measuring float error */
 };
 
 #define EC_METHOD_BIT(m) (1u << (m))
@@ -273,6 +310,12 @@ typedef struct ec_settings {
     float t_max;         /* sampling stops past t_max (mm); 0: no limit */
     int32_t shade;       /* 1: headlight shading (SPEC section 4); 0: off */
     float ka, kd, ks, shininess, k1, k2;  /* defaults 0.2 0.8 0.2 20 0 0 */
+    int32_t isa;         /* EC_ISA_*; default EC_ISA_AUTO. An ISA the CPU
+                            lacks gives EC_EUNSUPPORTED */
+    int32_t interp;      /* EC_INTERP_*; default trilinear */
+    int32_t precision;   /* EC_PRECISION_*; default float */
+    int32_t max_level;   /* progressive methods: stop after this level (a
+                            preview at its interval); -1: all (default) */
 } ec_settings;
 
 EC_API void ec_settings_init(ec_settings *s);
@@ -300,6 +343,11 @@ typedef struct ec_frame_stats {
                              classification after a TF change */
     double prepass_ms;    /* EC_IDEAL's untimed brute pre-pass, else 0 */
     ec_level_stats levels[EC_MAX_LEVELS];
+    int32_t isa;          /* EC_ISA_* the frame ran with (never AUTO) */
+    double classify_ms;   /* block/cell classification redone this frame
+                             after a TF or step change, else 0 */
+    double distance_ms;   /* distance map rebuilt this frame, else 0 */
+    uint64_t distance_bytes; /* memory held by the distance map, 0 none */
 } ec_frame_stats;
 
 /* What the level callback sees. Buffers are the renderer's own, valid only

@@ -39,3 +39,52 @@ double ec__now_ms(void)
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
+
+/* ------------------------------------------------------------- ISA */
+
+static const char *const isa_names[] = {"auto", "scalar", "sse41", "avx2"};
+
+int32_t ec_isa_supported(int32_t isa)
+{
+    switch (isa) {
+    case EC_ISA_AUTO:
+    case EC_ISA_SCALAR:
+        return 1;
+#if EC_HAVE_SIMD
+    case EC_ISA_SSE41:
+        return __builtin_cpu_supports("sse4.1") ? 1 : 0;
+    case EC_ISA_AVX2:
+        return __builtin_cpu_supports("avx2") ? 1 : 0;
+#endif
+    default:
+        return 0;
+    }
+}
+
+int32_t ec_isa_best(void)
+{
+    if (ec_isa_supported(EC_ISA_AVX2)) return EC_ISA_AVX2;
+    if (ec_isa_supported(EC_ISA_SSE41)) return EC_ISA_SSE41;
+    return EC_ISA_SCALAR;
+}
+
+const char *ec_isa_name(int32_t isa)
+{
+    if (isa < EC_ISA_AUTO || isa > EC_ISA_AVX2) return NULL;
+    return isa_names[isa];
+}
+
+ec_status ec_isa_from_name(const char *name, int32_t *isa)
+{
+    int32_t i;
+    if (!name || !isa) return EC_EINVAL;
+    for (i = EC_ISA_AUTO; i <= EC_ISA_AVX2; i++) {
+        const char *a = isa_names[i], *b = name;
+        while (*a && *a == *b) a++, b++;
+        if (*a == *b) {
+            *isa = i;
+            return EC_OK;
+        }
+    }
+    return EC_EINVAL;
+}

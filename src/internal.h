@@ -12,6 +12,10 @@
 
 #define EC_MSG_SIZE 256
 
+/* SIMD kernels of the sampling loop (src/simd_*.c): x86 with GCC or Clang,
+ * unless built with -DEC_NO_SIMD. */
+#define EC_HAVE_SIMD 0
+
 /* ---------------------------------------------------------------- ctx */
 
 struct ec_ctx {

@@ -73,6 +73,10 @@ void ec_settings_init(ec_settings *s)
     s->shininess = 20.0f;
     s->k1 = 0.0f;
     s->k2 = 0.0f;
+    s->isa = EC_ISA_AUTO;
+    s->interp = EC_INTERP_TRILINEAR;
+    s->precision = EC_PRECISION_FLOAT;
+    s->max_level = -1;
 }
 
 static void free_buffers(ec_render *r)
@@ -520,6 +524,23 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     if (st->ka < 0.0f || st->kd < 0.0f || st->ks < 0.0f ||
         st->shininess < 0.0f || st->k1 < 0.0f || st->k2 < 0.0f)
         return R_FAIL(r, EC_EINVAL, "settings: shading terms must be >= 0");
+    if (st->isa < EC_ISA_AUTO || st->isa > EC_ISA_AVX2)
+        return R_FAIL(r, EC_EINVAL, "settings: unknown isa %d", (int)st->isa);
+    if (!ec_isa_supported(st->isa))
+        return R_FAIL(r, EC_EUNSUPPORTED,
+                      "settings: isa %s not supported by this build or CPU",
+                      ec_isa_name(st->isa));
+    fr->isa = st->isa == EC_ISA_AUTO ? ec_isa_best() : st->isa;
+    if (st->interp != EC_INTERP_TRILINEAR)
+        return R_FAIL(r, EC_EUNSUPPORTED, "settings: interp %d not supported",
+                      (int)st->interp);
+    if (st->precision != EC_PRECISION_FLOAT)
+        return R_FAIL(r, EC_EUNSUPPORTED,
+                      "settings: precision %d not supported",
+                      (int)st->precision);
+    if (st->max_level < -1)
+        return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
+                      (int)st->max_level);
     fr->s_min = v->s[0];
     if (v->s[1] < fr->s_min) fr->s_min = v->s[1];
     if (v->s[2] < fr->s_min) fr->s_min = v->s[2];
@@ -668,6 +689,7 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
     }
     ec_memset(&fs, 0, sizeof fs);
     fs.struct_size = sizeof fs;
+    fs.isa = r->fr.isa;
     progressive = st.method == EC_PROGRESSIVE ||
                   st.method == EC_PROGRESSIVE_PAPER;
     n_levels = 1;

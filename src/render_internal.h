@@ -71,6 +71,7 @@ typedef struct ec__frame {
     float a_stop;          /* 1 - eps */
     float s_min;
     int32_t method;
+    int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
     int32_t corridors;     /* 1: corridor starts are valid this frame */
     double eta;            /* slack for float rounding, in cells: corridors
                               keep the separation below 1 - eta cells (or
