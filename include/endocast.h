@@ -304,10 +304,17 @@ typedef struct ec_settings {
     int32_t method;      /* EC_BRUTE .. EC_PROGRESSIVE; default progressive */
     int32_t ns;          /* initial interval, power of two 1..EC_NS_MAX;
                             default 4; ignored by non-progressive methods */
-    float step;          /* dt (mm); 0: half the smallest spacing */
+    float step;          /* dt (mm); 0: half the smallest spacing. A ray
+                            may take at most about 2^24 samples: a frame
+                            whose ray length / step exceeds that gives
+                            EC_EINVAL, the ray length being the distance
+                            to the farthest domain point, or t_max when
+                            that is nearer */
     float ert_eps;       /* early ray termination at A >= 1 - eps, [0, 1);
                             default 1/256 */
-    float t_max;         /* sampling stops past t_max (mm); 0: no limit */
+    float t_max;         /* sampling stops past t_max (mm); 0: no limit.
+                            Also bounds the ray length in the step limit,
+                            so a tiny step is accepted with a small t_max */
     int32_t shade;       /* 1: headlight shading (SPEC section 4); 0: off */
     float ka, kd, ks, shininess, k1, k2;  /* defaults 0.2 0.8 0.2 20 0 0 */
     int32_t isa;         /* EC_ISA_*; default EC_ISA_AUTO. An ISA the CPU

@@ -495,7 +495,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     const ec_volume *v = r->vol;
     const char *why;
     ec_status s;
-    double dt, tfar = 0.0, lref;
+    double dt, tfar = 0.0, tlen, lref;
     int a, c;
     s = ec__camera_setup(&fr->cam, cam, r->w, r->h, &why);
     if (s != EC_OK) return R_FAIL(r, s, "%s", why);
@@ -559,14 +559,18 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     }
     tfar = sqrt(tfar);
     fr->t_far = tfar * 1.001 + 4.0 * dt;
-    if (tfar * 1.001 / dt + 8.0 > 16777216.0 - 8.0)
+    /* no sample past t_max is taken, so the ray length that must fit in
+     * 2^24 samples is the nearer of t_max and the farthest domain point */
+    tlen = tfar * 1.001;
+    if (st->t_max > 0.0f && (double)st->t_max < tlen) tlen = st->t_max;
+    if (tlen / dt + 8.0 > 16777216.0 - 8.0)
         return R_FAIL(r, EC_EINVAL,
                       "settings: step %g mm too small for rays of %g mm "
-                      "(more than 2^24 samples)", dt, tfar);
-    fr->k_max = (int32_t)(tfar * 1.001 / dt) + 8;
+                      "(more than 2^24 samples)", dt, tlen);
+    fr->k_max = (int32_t)(tlen / dt) + 8;
     if (st->t_max > 0.0f) {
-        int32_t k = (int32_t)((double)st->t_max / dt);
-        if (k > fr->k_max) k = fr->k_max;
+        double q = (double)st->t_max / dt;  /* may exceed INT32_MAX */
+        int32_t k = q < (double)fr->k_max ? (int32_t)q : fr->k_max;
         while (k > 0 && ec__sample_t(fr, k) > st->t_max) k--;
         while (k < fr->k_max && ec__sample_t(fr, k + 1) <= st->t_max) k++;
         fr->k_tmax = k;
