@@ -722,9 +722,14 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
         if (st.method == EC_PROGRESSIVE_PAPER && l > 0) {
             double a0 = 2.0 * atan(2.0 * interval * (double)r->fr.cam.t /
                                    (double)r->h);
-            double sh = sin(0.5 * a0);
-            r->fr.r_v = r->fr.s_min / sh;
-            r->fr.r_b = r->fr.leaf * r->fr.s_min / (2.0 * sh);
+            double sh = sin(0.5 * a0), tf = r->fr.t_far;
+            /* alpha_0 -> 0 (tiny fov, tall image; sh = 0 when tan(fov/2)
+             * flushes to 0) sends r_v and r_b to infinity: clamp them to
+             * t_far, beyond every in-domain t, which leaves eq. (4)'s
+             * choice for every depth a ray can have and avoids x / 0 */
+            r->fr.r_v = sh * tf > r->fr.s_min ? r->fr.s_min / sh : tf;
+            r->fr.r_b = 2.0 * sh * tf > r->fr.leaf * r->fr.s_min
+                        ? r->fr.leaf * r->fr.s_min / (2.0 * sh) : tf;
         }
         run_level(r, &job);
         collect(r, ls);
