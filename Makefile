@@ -162,10 +162,12 @@ endif
 
 # Sanitizer builds live in their own build directories.
 SAN_COMMON := OPT="-O1 -g -fno-omit-frame-pointer" WERROR=$(WERROR)
+# float-cast-overflow and float-divide-by-zero are not part of "undefined".
+ASAN_FLAGS := -fsanitize=address,undefined,float-cast-overflow,float-divide-by-zero
 check-asan:
 	$(MAKE) O=$(O)-asan $(SAN_COMMON) \
-	    CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all" \
-	    LDFLAGS="-fsanitize=address,undefined" SKIP_CTYPES=1 check
+	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all" \
+	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 check
 check-ubsan: check-asan
 check-tsan:
 	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
