@@ -379,14 +379,101 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
     }
 }
 
+/* ----------------------------------------------------- scalar kernels */
+
+EC_INLINE void sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                                int32_t k0, int32_t n, float *val,
+                                float *alpha, const int32_t type)
+{
+    int32_t i;
+    for (i = 0; i < n; i++) {
+        float t = ec__sample_t(fr, k0 + i), c4[4];
+        float x = coord(r, 0, t), y = coord(r, 1, t), z = coord(r, 2, t);
+        val[i] = ec__sample_ty(fr->vol, type, x, y, z);
+        ec__tf_eval(&fr->tf, val[i], c4);
+        alpha[i] = c4[3];
+    }
+}
+
+EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                               int32_t k0, int32_t m, const int32_t *lane,
+                               const float *val, float *rgb, const int32_t type)
+{
+    int32_t j;
+    for (j = 0; j < m; j++) {
+        float t = ec__sample_t(fr, k0 + lane[j]), u[3], c4[4], o[3];
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
+        ec__tf_eval(&fr->tf, val[lane[j]], c4);
+        shade_ty(fr->vol, type, &fr->shade, u, r->d, t, c4, o);
+        rgb[j] = o[0];
+        rgb[EC__BATCH + j] = o[1];
+        rgb[2 * EC__BATCH + j] = o[2];
+    }
+}
+
+#define EC__SCALAR_KERN(name, type)                                        \
+    static void sample_##name(const ec__frame *fr, const ec__ray *r,       \
+                              int32_t k0, int32_t n, float *val,           \
+                              float *alpha)                                \
+    {                                                                      \
+        sample_scalar_ty(fr, r, k0, n, val, alpha, type);                  \
+    }                                                                      \
+    static void shade_##name(const ec__frame *fr, const ec__ray *r,        \
+                             int32_t k0, int32_t m, const int32_t *lane,   \
+                             const float *val, float *rgb)                 \
+    {                                                                      \
+        shade_scalar_ty(fr, r, k0, m, lane, val, rgb, type);               \
+    }
+EC__SCALAR_KERN(u8, EC_U8)
+EC__SCALAR_KERN(u16, EC_U16)
+EC__SCALAR_KERN(i16, EC_I16)
+EC__SCALAR_KERN(f32, EC_F32)
+#undef EC__SCALAR_KERN
+
+static const ec__kern kern_scalar[4] = {
+    {sample_u8, shade_u8},
+    {sample_u16, shade_u16},
+    {sample_i16, shade_i16},
+    {sample_f32, shade_f32}
+};
+
+const ec__kern *ec__kern_scalar(int32_t type)
+{
+    return &kern_scalar[type - EC_U8];
+}
+
+const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
+{
+#if EC_HAVE_SIMD
+    /* the gathers take 32-bit byte offsets (plus one slice and row) */
+    double last = (double)(v->n[0] - 1) * (double)v->elem +
+                  (double)(v->n[1] - 1) * (double)v->row +
+                  (double)(v->n[2] - 1) * (double)v->slice;
+    if (last + 8.0 < 2147483647.0) {
+        if (isa == EC_ISA_AVX2) return ec__kern_avx2(v->type);
+        if (isa == EC_ISA_SSE41) return ec__kern_sse41(v->type);
+    }
+#else
+    (void)isa;
+#endif
+    return ec__kern_scalar(v->type);
+}
+
 /* -------------------------------------------------------------- march */
 
-EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
-                        int32_t k_start, unsigned flags, ec__ray_out *o,
-                        const int32_t type)
+/* The march: at each batch head the classification decides whether to
+ * jump; otherwise the next EC__BATCH samples are evaluated together (an
+ * empty sample past the head is evaluated instead of skipped, which
+ * changes no pixel), and the non-empty ones are shaded and composited in
+ * order. The batch structure is the same for every ISA, so the sample
+ * counts are too. */
+void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
+               unsigned flags, ec__ray_out *o)
 {
-    const ec_volume *v = fr->vol;
     const ec_pyramid *p = fr->pyr;
+    const ec__kern *kern = fr->kern;
     const int32_t B = fr->leaf;
     const int32_t *nb = p->nb[0];
     const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
@@ -404,18 +491,16 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
     o->k_dblock = -1;
     o->k_stop = k_out;
     while (k < k_out) {
-        float t = ec__sample_t(fr, k);
-        float u[3], val, c4[4], rgb[3];
-        u[0] = coord(r, 0, t);
-        u[1] = coord(r, 1, t);
-        u[2] = coord(r, 2, t);
+        float val[EC__BATCH], alpha[EC__BATCH], rgb[3 * EC__BATCH];
+        int32_t lane[EC__BATCH], n, m, i, j;
         if (skip) {
             const ec__class *cl = fr->cls;
+            float t = ec__sample_t(fr, k);
             int32_t c[3];
             size_t b;
-            c[0] = ec__cell(u[0], fr->n[0]);
-            c[1] = ec__cell(u[1], fr->n[1]);
-            c[2] = ec__cell(u[2], fr->n[2]);
+            c[0] = ec__cell(coord(r, 0, t), fr->n[0]);
+            c[1] = ec__cell(coord(r, 1, t), fr->n[1]);
+            c[2] = ec__cell(coord(r, 2, t), fr->n[2]);
             b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
                 ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
                  (size_t)cl->cdiv[2][c[2] + 1]);
@@ -435,68 +520,54 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
             if ((flags & EC__M_DBLOCK) && o->k_dblock < 0 && !bt[b])
                 o->k_dblock = k;
         }
-        if (o->s == INFINITY) o->s = t;
-        samples++;
-        val = ec__sample_ty(v, type, u[0], u[1], u[2]);
-        ec__tf_eval(&fr->tf, val, c4);
-        if (c4[3] == 0.0f) {
-            k++;
+        if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
+        n = k_out - k < EC__BATCH ? k_out - k : EC__BATCH;
+        kern->sample(fr, r, k, n, val, alpha);
+        for (m = 0, i = 0; i < n; i++)
+            if (alpha[i] != 0.0f) lane[m++] = i;
+        if (m == 0) {
+            samples += (uint32_t)n;
+            k += n;
             continue;
         }
         if (o->k_first < 0) {
-            o->k_first = k;
-            o->z = t;
+            o->k_first = k + lane[0];
+            o->z = ec__sample_t(fr, o->k_first);
             if (flags & EC__M_FIRST) {
-                o->k_stop = k;
+                samples += (uint32_t)lane[0] + 1u;
+                o->k_stop = o->k_first;
                 break;
             }
         }
-        shade_ty(v, type, &fr->shade, u, r->d, t, c4, rgb);
-        ec__composite(acc, c4[3], rgb);
-        if (acc[3] >= a_stop) {
-            o->k_stop = k + 1;
+        if (flags & EC__M_ALPHA) {
+            for (j = 0; j < m; j++) {
+                acc[3] += (1.0f - acc[3]) * alpha[lane[j]];
+                if (acc[3] >= a_stop) break;
+            }
+        } else {
+            kern->shade(fr, r, k, m, lane, val, rgb);
+            for (j = 0; j < m; j++) {
+                float c3[3];
+                c3[0] = rgb[j];
+                c3[1] = rgb[EC__BATCH + j];
+                c3[2] = rgb[2 * EC__BATCH + j];
+                ec__composite(acc, alpha[lane[j]], c3);
+                if (acc[3] >= a_stop) break;
+            }
+        }
+        if (j < m) {
+            samples += (uint32_t)lane[j] + 1u;
+            o->k_stop = k + lane[j] + 1;
             break;
         }
-        k++;
+        samples += (uint32_t)n;
+        k += n;
     }
     o->rgba[0] = acc[0];
     o->rgba[1] = acc[1];
     o->rgba[2] = acc[2];
     o->rgba[3] = acc[3];
     o->samples = samples;
-}
-
-static void march_u8(const ec__frame *fr, const ec__ray *r, int32_t k,
-                     unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_U8);
-}
-static void march_u16(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_U16);
-}
-static void march_i16(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_I16);
-}
-static void march_f32(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_F32);
-}
-
-/* One loop, specialized per scalar type. */
-void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
-               unsigned flags, ec__ray_out *o)
-{
-    switch (fr->vol->type) {
-    case EC_U8: march_u8(fr, r, k_start, flags, o); break;
-    case EC_U16: march_u16(fr, r, k_start, flags, o); break;
-    case EC_I16: march_i16(fr, r, k_start, flags, o); break;
-    default: march_f32(fr, r, k_start, flags, o); break;
-    }
 }
 
 /* ---------------------------------------------------------- corridors */

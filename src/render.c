@@ -531,6 +531,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
                       "settings: isa %s not supported by this build or CPU",
                       ec_isa_name(st->isa));
     fr->isa = st->isa == EC_ISA_AUTO ? ec_isa_best() : st->isa;
+    fr->kern = ec__kern_select(fr->isa, v);
     if (st->interp != EC_INTERP_TRILINEAR)
         return R_FAIL(r, EC_EUNSUPPORTED, "settings: interp %d not supported",
                       (int)st->interp);

@@ -56,6 +56,37 @@ static inline int ec__cellbit(const ec__class *cl, const uint64_t *bits,
     return ec__bit(bits + b * (size_t)cl->wpb, bit);
 }
 
+struct ec__frame;
+struct ec__ray;
+
+/* Samples are evaluated in batches of consecutive sample indices. */
+#define EC__BATCH 8
+
+/* Sampling kernels of one instruction set and scalar type. Each computes,
+ * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
+ * so every ISA gives the same bits. */
+typedef struct ec__kern {
+    /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
+     * (1 <= n <= EC__BATCH, all inside the domain): val[i], alpha[i]. */
+    void (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
+                   int32_t k0, int32_t n, float *val, float *alpha);
+    /* Colour of the m samples k0 + lane[j] (values val[lane[j]]): TF
+     * colour, shaded when fr->shade.on; rgb[c * EC__BATCH + j]. */
+    void (*shade)(const struct ec__frame *fr, const struct ec__ray *r,
+                  int32_t k0, int32_t m, const int32_t *lane,
+                  const float *val, float *rgb);
+} ec__kern;
+
+/* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
+ * ones when the ISA is not built in or the volume's byte offsets exceed
+ * the 32-bit range of the gathers. */
+const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v);
+const ec__kern *ec__kern_scalar(int32_t type);
+#if EC_HAVE_SIMD
+const ec__kern *ec__kern_sse41(int32_t type);
+const ec__kern *ec__kern_avx2(int32_t type);
+#endif
+
 /* Everything a worker needs for one frame; read-only while workers run. */
 typedef struct ec__frame {
     const ec_volume *vol;
@@ -72,6 +103,7 @@ typedef struct ec__frame {
     float s_min;
     int32_t method;
     int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
+    const ec__kern *kern;  /* sampling kernels for isa and the volume */
     int32_t corridors;     /* 1: corridor starts are valid this frame */
     double eta;            /* slack for float rounding, in cells: corridors
                               keep the separation below 1 - eta cells (or
@@ -119,7 +151,8 @@ enum {
     EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
     EC__M_CELLS = 2,       /* jump over transparent cells */
     EC__M_FIRST = 4,       /* stop at the first non-empty sample */
-    EC__M_DBLOCK = 8       /* record k_dblock (progressive_paper) */
+    EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */
+    EC__M_ALPHA = 16       /* opacity only: no colour, no shading */
 };
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
