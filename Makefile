@@ -71,8 +71,23 @@ IO_LIBS += $(shell $(PKG_CONFIG) --libs zlib)
 IO_PC += zlib
 endif
 
+# SIMD kernels (src/simd/): x86 only; SIMD=0 builds the scalar path alone.
+MACHINE := $(shell $(CC) -dumpmachine 2>/dev/null)
+ifneq ($(filter x86_64% i686% i586% i386% amd64%,$(MACHINE)),)
+SIMD ?= 1
+else
+SIMD := 0
+endif
+ifeq ($(SIMD),1)
+SIMD_SRC := src/simd/sse41.c src/simd/avx2.c
+else
+BASEFLAGS += -DEC_NO_SIMD
+SIMD_SRC :=
+endif
+
 CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
-            src/classify.c src/march.c src/render.c src/sched.c src/cpu.c
+            src/classify.c src/march.c src/render.c src/sched.c src/cpu.c \
+            $(SIMD_SRC)
 IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c
 LIB_SRC := $(CORE_SRC) $(IO_SRC)
 
@@ -111,6 +126,18 @@ $(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_intern
 $(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -fPIC -c $< -o $@
+
+# Only the kernel files get ISA flags (no -mfma: every path rounds alike).
+$(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
+$(O)/obj/src/simd/avx2.o $(O)/pic/src/simd/avx2.o: SIMD_FLAGS := -mavx2
+
+$(O)/obj/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h include/endocast.h $(wildcard src/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -c $< -o $@
+
+$(O)/pic/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h include/endocast.h $(wildcard src/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -fPIC -c $< -o $@
 
 $(O)/obj/%.o: %.c include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)

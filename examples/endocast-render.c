@@ -28,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "endocast.h"
 #include "ec_io.h"
@@ -101,7 +102,10 @@ static void print_usage(FILE *fp)
 "                      (default 1/256)\n"
 "  --shade on|off      headlight shading (default on)\n"
 "  --leaf N            pyramid leaf block size, 2..32 (default 4)\n"
-"  --threads N         render threads, 1..256 (default 1)\n"
+"  --threads N         render threads, 1..256, or 0: every online core\n"
+"                      (default 1)\n"
+"  --isa I             sampling loop: scalar | sse41 | avx2 | auto (default\n"
+"                      auto: the best this CPU has); all give the same bits\n"
 "  --repeat N          render every frame N times and keep the median\n"
 "                      (lower middle for even N); default 1\n"
 "  --compare M         also render every frame with method M on the same\n"
@@ -146,6 +150,7 @@ typedef struct options {
     int have_compare;
     int32_t compare;
     int32_t ns, leaf, threads;
+    int32_t isa;
     int32_t frames;       /* 0: every camera of the path */
     int32_t repeat;
     int quiet, verbose;
@@ -425,9 +430,21 @@ static int parse_args(int argc, char **argv, options *o)
                 return usage_error("--leaf '%s': expected an integer %d..%d",
                                    val, EC_LEAF_MIN, EC_LEAF_MAX);
         } else if (!strcmp(name, "--threads")) {
-            if (!parse_int(val, 1, MAX_THREADS, &o->threads))
+            if (!parse_int(val, 0, MAX_THREADS, &o->threads))
                 return usage_error("--threads '%s': expected an integer "
-                                   "1..%d", val, MAX_THREADS);
+                                   "0..%d", val, MAX_THREADS);
+            if (o->threads == 0) {
+                long n = sysconf(_SC_NPROCESSORS_ONLN);
+                o->threads = n < 1 ? 1 : (n > MAX_THREADS ? MAX_THREADS
+                                                          : (int32_t)n);
+            }
+        } else if (!strcmp(name, "--isa")) {
+            if (ec_isa_from_name(val, &o->isa) != EC_OK)
+                return usage_error("--isa '%s': expected scalar, sse41, avx2 "
+                                   "or auto", val);
+            if (!ec_isa_supported(o->isa))
+                return usage_error("--isa '%s': not supported by this build "
+                                   "or CPU", val);
         } else if (!strcmp(name, "--frames")) {
             if (!parse_int(val, 1, MAX_FRAMES, &o->frames))
                 return usage_error("--frames '%s': expected an integer >= 1",
@@ -683,10 +700,12 @@ static int write_stats(FILE *fp, const char *name, const options *o,
             "  \"fov\": %.6g,\n  \"ns\": %" PRId32 ",\n"
             "  \"step\": %.6g,\n  \"ert\": %.9g,\n  \"shade\": %s,\n"
             "  \"leaf\": %" PRId32 ",\n  \"threads\": %" PRId32 ",\n"
+            "  \"isa\": \"%s\",\n"
             "  \"repeat\": %" PRId32 ",\n  \"path_cameras\": %" PRId32 ",\n"
             "  \"load_ms\": %.3f,\n  \"pyramid_ms\": %.3f,\n",
             o->width, o->height, (double)o->fov, o->ns, (double)o->step,
             (double)o->ert, o->shade ? "true" : "false", o->leaf, o->threads,
+            ec_isa_name(o->isa == EC_ISA_AUTO ? ec_isa_best() : o->isa),
             o->repeat, path_count, finite_or_zero(load_ms),
             finite_or_zero(pyramid_ms));
     fputs("  \"frames\": [", fp);
@@ -983,6 +1002,7 @@ static int run(app *a)
     set.step = o->step;
     set.ert_eps = o->ert;
     set.shade = o->shade;
+    set.isa = o->isa;
     cmp_set = set;
     if (o->have_compare) cmp_set.method = o->compare;
 

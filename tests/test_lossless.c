@@ -800,19 +800,34 @@ static void gen_case(lcase *c, int32_t index, uint64_t base)
 
 /* ----------------------------------------------------------- running */
 
-static void *pack_typed(const lcase *c, const double *v)
+/* Packs the voxels with row and slice strides of (nx + pad_row) and
+ * (ny * row + pad_slice) elements, into a buffer that ends right after the
+ * last voxel (so that sanitizers see any read past it). */
+static void *pack_typed(const lcase *c, const double *v, size_t pad_row,
+                        size_t pad_slice, size_t *row, size_t *slice)
 {
-    size_t nv = (size_t)c->n[0] * c->n[1] * c->n[2], i;
-    unsigned char *b = malloc(nv * type_size(c->type) + 1);
+    size_t es = type_size(c->type), i, j, k;
+    size_t rs = ((size_t)c->n[0] + pad_row) * es;
+    size_t ss = (size_t)c->n[1] * rs + pad_slice * es;
+    size_t size = (size_t)(c->n[2] - 1) * ss + (size_t)(c->n[1] - 1) * rs +
+                  (size_t)c->n[0] * es;
+    unsigned char *b = malloc(size);
     assert_non_null(b);
-    for (i = 0; i < nv; i++) {
-        switch (c->type) {
-        case EC_U8: b[i] = (unsigned char)v[i]; break;
-        case EC_U16: { uint16_t x = (uint16_t)v[i]; memcpy(b + 2 * i, &x, 2); break; }
-        case EC_I16: { int16_t x = (int16_t)v[i]; memcpy(b + 2 * i, &x, 2); break; }
-        default: { float x = (float)v[i]; memcpy(b + 4 * i, &x, 4); break; }
-        }
-    }
+    memset(b, 0xA5, size);
+    for (k = 0; k < (size_t)c->n[2]; k++)
+        for (j = 0; j < (size_t)c->n[1]; j++)
+            for (i = 0; i < (size_t)c->n[0]; i++) {
+                double x = v[i + (size_t)c->n[0] * (j + (size_t)c->n[1] * k)];
+                unsigned char *q = b + k * ss + j * rs + i * es;
+                switch (c->type) {
+                case EC_U8: *q = (unsigned char)x; break;
+                case EC_U16: { uint16_t y = (uint16_t)x; memcpy(q, &y, 2); break; }
+                case EC_I16: { int16_t y = (int16_t)x; memcpy(q, &y, 2); break; }
+                default: { float y = (float)x; memcpy(q, &y, 4); break; }
+                }
+            }
+    *row = rs;
+    *slice = ss;
     return b;
 }
 
@@ -835,8 +850,9 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
     ec_status rc;
     const float *rgba, *Z, *S;
     ec_frame_stats fs, fsb;
-    /* brute */
+    /* brute, on the scalar reference path */
     st.method = EC_BRUTE;
+    st.isa = EC_ISA_SCALAR;
     memset(&fsb, 0, sizeof fsb);
     fsb.struct_size = sizeof fsb;
     rc = ec_render_run(R, cam, &st, NULL, NULL, &fsb);
@@ -883,9 +899,41 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
             break;
         }
     }
+    /* brute on every other ISA: the same bits and the same sample count */
+    for (mi = EC_ISA_SSE41; mi <= EC_ISA_AVX2; mi++) {
+        if (!ec_isa_supported(mi)) continue;
+        st.isa = mi;
+        memset(&fs, 0, sizeof fs);
+        fs.struct_size = sizeof fs;
+        rc = ec_render_run(R, cam, &st, NULL, NULL, &fs);
+        tot->renders++;
+        if (rc != EC_OK || fs.isa != mi || fs.samples != fsb.samples ||
+            memcmp(ec_render_output(R, EC_OUT_RGBA), ref_rgba, np * 16) ||
+            memcmp(ec_render_output(R, EC_OUT_DEPTH), ref_z, np * 4)) {
+            const float *q = ec_render_output(R, EC_OUT_RGBA);
+            if (!bad) print_case(c);
+            bad = 1;
+            print_message("  %s: brute on %s (status %d) differs from scalar: "
+                          "samples %llu vs %llu\n", what, ec_isa_name(mi), (int)rc,
+                          (unsigned long long)fs.samples, (unsigned long long)fsb.samples);
+            for (p = 0; rc == EC_OK && p < np; p++)
+                if (memcmp(q + 4 * p, ref_rgba + 4 * p, 16)) {
+                    print_message("  first at pixel %d: (%.9g %.9g %.9g %.9g) vs "
+                                  "(%.9g %.9g %.9g %.9g)\n", (int)p, (double)q[4 * p],
+                                  (double)q[4 * p + 1], (double)q[4 * p + 2],
+                                  (double)q[4 * p + 3], (double)ref_rgba[4 * p],
+                                  (double)ref_rgba[4 * p + 1], (double)ref_rgba[4 * p + 2],
+                                  (double)ref_rgba[4 * p + 3]);
+                    break;
+                }
+        }
+    }
     for (mi = 0; mi < 4; mi++) {
         int32_t m = mi < 3 ? methods_cmp[mi] : EC_PROGRESSIVE_PAPER;
         st.method = m;
+        /* the methods run on the ISAs in turn (AUTO: the best one) */
+        st.isa = (int32_t)((mi + c->seed) % 3) + 1;
+        if (!ec_isa_supported(st.isa)) st.isa = EC_ISA_AUTO;
         memset(&fs, 0, sizeof fs);
         fs.struct_size = sizeof fs;
         rc = ec_render_run(R, cam, &st, NULL, NULL, &fs);
@@ -1022,8 +1070,16 @@ static int run_case(ec_ctx *ctx, lcase *c, totals *tot)
     assert_non_null(ref_z);
     r.s = c->seed ^ 0xC0FFEEull;
     gen_content(&r, c, vals);
-    buf = pack_typed(c, vals);
     ec_volume_desc_init(&vd);
+    {
+        /* a quarter of the cases borrow a strided layout */
+        int strided = rp(&r, 0.25);
+        buf = pack_typed(c, vals, strided ? (size_t)ri(&r, 1, 5) : 0,
+                         strided ? (size_t)ri(&r, 0, 9) : 0, &vd.row_stride,
+                         &vd.slice_stride);
+        if (strided) vd.flags = EC_VOLUME_BORROW;
+        else vd.flags = rp(&r, 0.5) ? EC_VOLUME_BORROW : 0;
+    }
     vd.nx = c->n[0];
     vd.ny = c->n[1];
     vd.nz = c->n[2];
@@ -1031,7 +1087,6 @@ static int run_case(ec_ctx *ctx, lcase *c, totals *tot)
     memcpy(vd.spacing, c->sp, sizeof vd.spacing);
     memcpy(vd.origin, c->org, sizeof vd.origin);
     vd.data = buf;
-    vd.flags = rp(&r, 0.5) ? EC_VOLUME_BORROW : 0;
     rc = ec_volume_create(ctx, &vd, &vol);
     if (rc == EC_OK) rc = ec_pyramid_build(ctx, vol, c->leaf, &pyr);
     if (rc == EC_OK) rc = make_tf(ctx, c, &tf);

@@ -1,0 +1,285 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The sampling kernels written once over a vector abstraction, included by
+ * simd/sse41.c (4 lanes) and simd/avx2.c (8 lanes) after they define the
+ * V* macros below. Each lane performs exactly the scalar reference's
+ * operations in the same order (ec__sample_ty, ec__tf_eval and shade_ty
+ * in march.c): truncation for floor, compare-and-blend for every clamp
+ * (never min/max, whose choice on ties and signed zeros differs), no fused
+ * multiply-add, correctly rounded division and square root. So every ISA
+ * gives the scalar path's bits, which the tests check.
+ *
+ * Gathers read 32 bits at a byte offset (int32) from the volume:
+ *   u16/i16: the voxel pair (i, i+1) of a row, low half first;
+ *   u8:      rows in slice k read bytes [off, off+4) (a slice follows, so
+ *            this stays inside the data), rows in slice k+1 read
+ *            [off-2, off+2) (a slice precedes); the pair is taken from the
+ *            right bytes;
+ *   f32:     two gathers, at off and off+4.
+ * ec__kern_select keeps volumes whose offsets exceed int32 on the scalar
+ * kernels.
+ *
+ * Required macros: VF VI W, VF_SET1 VI_SET1 VF_ADD VF_SUB VF_MUL VF_DIV
+ * VF_SQRT VF_AND VF_BLEND(a, b, m) (m ? b : a) VF_CMPGT VF_CMPLT VF_CVT
+ * VI_CVTT VI_MIN VI_MUL VI_ADD VI_AND VI_SRLI VI_SRAI VI_SLLI VF_FROMBITS
+ * VF_LOAD VF_STORE VI_LOAD VI_STORE VGATHER(base, off) VIOTA KNAME(x).
+ */
+
+typedef struct kvec3 {
+    VF x, y, z;
+} kvec3;
+
+EC_INLINE VF klerp(VF a, VF b, VF f)
+{
+    return VF_ADD(a, VF_MUL(f, VF_SUB(b, a)));
+}
+
+/* min(trunc(u), n - 2) as in ec__cell */
+EC_INLINE VI kcell(VF u, int32_t n)
+{
+    return VI_MIN(VI_CVTT(u), VI_SET1(n - 2));
+}
+
+EC_INLINE VF ktri(const ec_volume *v, const int32_t type, VF ux, VF uy,
+                  VF uz)
+{
+    const unsigned char *b = v->data;
+    const int32_t row = (int32_t)v->row, sl = (int32_t)v->slice;
+    VI ix = kcell(ux, v->n[0]), iy = kcell(uy, v->n[1]);
+    VI iz = kcell(uz, v->n[2]);
+    VF fx = VF_SUB(ux, VF_CVT(ix)), fy = VF_SUB(uy, VF_CVT(iy));
+    VF fz = VF_SUB(uz, VF_CVT(iz));
+    VI off = VI_ADD(VI_ADD(VI_MUL(ix, VI_SET1((int32_t)v->elem)),
+                           VI_MUL(iy, VI_SET1(row))),
+                    VI_MUL(iz, VI_SET1(sl)));
+    VF c0, c1, c2, c3, c4, c5, c6, c7;
+    if (type == EC_U8) {
+        const VI m8 = VI_SET1(0xff);
+        VI g0 = VGATHER(b, off);
+        VI g1 = VGATHER(b, VI_ADD(off, VI_SET1(row)));
+        VI g2 = VGATHER(b, VI_ADD(off, VI_SET1(sl - 2)));
+        VI g3 = VGATHER(b, VI_ADD(off, VI_SET1(sl + row - 2)));
+        c0 = VF_CVT(VI_AND(g0, m8));
+        c1 = VF_CVT(VI_AND(VI_SRLI(g0, 8), m8));
+        c2 = VF_CVT(VI_AND(g1, m8));
+        c3 = VF_CVT(VI_AND(VI_SRLI(g1, 8), m8));
+        c4 = VF_CVT(VI_AND(VI_SRLI(g2, 16), m8));
+        c5 = VF_CVT(VI_SRLI(g2, 24));
+        c6 = VF_CVT(VI_AND(VI_SRLI(g3, 16), m8));
+        c7 = VF_CVT(VI_SRLI(g3, 24));
+    } else if (type == EC_U16 || type == EC_I16) {
+        VI g0 = VGATHER(b, off);
+        VI g1 = VGATHER(b, VI_ADD(off, VI_SET1(row)));
+        VI g2 = VGATHER(b, VI_ADD(off, VI_SET1(sl)));
+        VI g3 = VGATHER(b, VI_ADD(off, VI_SET1(sl + row)));
+        if (type == EC_U16) {
+            const VI m16 = VI_SET1(0xffff);
+            c0 = VF_CVT(VI_AND(g0, m16));
+            c1 = VF_CVT(VI_SRLI(g0, 16));
+            c2 = VF_CVT(VI_AND(g1, m16));
+            c3 = VF_CVT(VI_SRLI(g1, 16));
+            c4 = VF_CVT(VI_AND(g2, m16));
+            c5 = VF_CVT(VI_SRLI(g2, 16));
+            c6 = VF_CVT(VI_AND(g3, m16));
+            c7 = VF_CVT(VI_SRLI(g3, 16));
+        } else {
+            c0 = VF_CVT(VI_SRAI(VI_SLLI(g0, 16), 16));
+            c1 = VF_CVT(VI_SRAI(g0, 16));
+            c2 = VF_CVT(VI_SRAI(VI_SLLI(g1, 16), 16));
+            c3 = VF_CVT(VI_SRAI(g1, 16));
+            c4 = VF_CVT(VI_SRAI(VI_SLLI(g2, 16), 16));
+            c5 = VF_CVT(VI_SRAI(g2, 16));
+            c6 = VF_CVT(VI_SRAI(VI_SLLI(g3, 16), 16));
+            c7 = VF_CVT(VI_SRAI(g3, 16));
+        }
+    } else {
+        VI o1 = VI_ADD(off, VI_SET1(row)), o2 = VI_ADD(off, VI_SET1(sl));
+        VI o3 = VI_ADD(o2, VI_SET1(row)), four = VI_SET1(4);
+        c0 = VF_FROMBITS(VGATHER(b, off));
+        c1 = VF_FROMBITS(VGATHER(b, VI_ADD(off, four)));
+        c2 = VF_FROMBITS(VGATHER(b, o1));
+        c3 = VF_FROMBITS(VGATHER(b, VI_ADD(o1, four)));
+        c4 = VF_FROMBITS(VGATHER(b, o2));
+        c5 = VF_FROMBITS(VGATHER(b, VI_ADD(o2, four)));
+        c6 = VF_FROMBITS(VGATHER(b, o3));
+        c7 = VF_FROMBITS(VGATHER(b, VI_ADD(o3, four)));
+    }
+    {
+        VF x00 = klerp(c0, c1, fx), x10 = klerp(c2, c3, fx);
+        VF x01 = klerp(c4, c5, fx), x11 = klerp(c6, c7, fx);
+        VF y0 = klerp(x00, x10, fy), y1 = klerp(x01, x11, fy);
+        return klerp(y0, y1, fz);
+    }
+}
+
+/* TF position of values (ec__tf_x, ec__tf_index): entry byte offset
+ * 16 * m and weight w. */
+EC_INLINE void ktf_pos(const ec__tfmap *t, VF val, VI *eoff, VF *w)
+{
+    const VF zero = VF_SET1(0.0f), xmax = VF_SET1(t->xmax);
+    VF x = VF_MUL(VF_SUB(val, VF_SET1(t->lo)), VF_SET1(t->scale));
+    VI m;
+    x = VF_AND(VF_CMPGT(x, zero), x);          /* !(x > 0): +0 */
+    x = VF_BLEND(x, xmax, VF_CMPGT(x, xmax));
+    m = VI_MIN(VI_CVTT(x), VI_SET1(t->m - 2));
+    *w = VF_SUB(x, VF_CVT(m));
+    *eoff = VI_SLLI(m, 4);
+}
+
+/* One channel of the interpolated entry: (1-w) e0 + w e1. */
+EC_INLINE VF ktf_chan(const ec__tfmap *t, VI eoff, VF w, int32_t c)
+{
+    const unsigned char *tb = (const unsigned char *)t->table;
+    VF e0 = VF_FROMBITS(VGATHER(tb, VI_ADD(eoff, VI_SET1(4 * c))));
+    VF e1 = VF_FROMBITS(VGATHER(tb, VI_ADD(eoff, VI_SET1(16 + 4 * c))));
+    return VF_ADD(VF_MUL(VF_SUB(VF_SET1(1.0f), w), e0), VF_MUL(w, e1));
+}
+
+/* Voxel coordinates of samples kk (as int32 lanes). */
+EC_INLINE kvec3 kcoord(const ec__frame *fr, const ec__ray *r, VI kk, VF *t)
+{
+    kvec3 u;
+    *t = VF_MUL(VF_CVT(kk), VF_SET1(fr->dt));
+    u.x = VF_ADD(VF_SET1(r->ue[0]), VF_MUL(*t, VF_SET1(r->ud[0])));
+    u.y = VF_ADD(VF_SET1(r->ue[1]), VF_MUL(*t, VF_SET1(r->ud[1])));
+    u.z = VF_ADD(VF_SET1(r->ue[2]), VF_MUL(*t, VF_SET1(r->ud[2])));
+    return u;
+}
+
+EC_INLINE void ksample_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
+                          int32_t n, float *val, float *alpha,
+                          const int32_t type)
+{
+    int32_t i;
+    for (i = 0; i < n; i += W) {
+        /* lanes past n repeat the last sample: inside the domain */
+        VI kk = VI_MIN(VI_ADD(VI_SET1(k0 + i), VIOTA), VI_SET1(k0 + n - 1));
+        VF t, v, w;
+        VI eo;
+        kvec3 u = kcoord(fr, r, kk, &t);
+        v = ktri(fr->vol, type, u.x, u.y, u.z);
+        ktf_pos(&fr->tf, v, &eo, &w);
+        VF_STORE(val + i, v);
+        VF_STORE(alpha + i, ktf_chan(&fr->tf, eo, w, 3));
+    }
+}
+
+/* c^e by squaring (spec_pow in march.c) for a small integer e. */
+EC_INLINE VF kpow_int(VF c, int32_t n)
+{
+    VF r = VF_SET1(1.0f), b = c;
+    while (n) {
+        if (n & 1) r = VF_MUL(r, b);
+        n >>= 1;
+        if (n) b = VF_MUL(b, b);
+    }
+    return r;
+}
+
+EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
+                         int32_t m, const int32_t *lane, const float *val,
+                         float *rgb, const int32_t type)
+{
+    const ec_volume *v = fr->vol;
+    const ec__shade *sh = &fr->shade;
+    int32_t j;
+    for (j = 0; j < m; j += W) {
+        int32_t ki[W], q;
+        float vi[W];
+        VF t, w, col[3];
+        VI eo;
+        kvec3 u;
+        for (q = 0; q < W; q++) {
+            int32_t l = lane[j + q < m ? j + q : m - 1];
+            ki[q] = k0 + l;
+            vi[q] = val[l];
+        }
+        u = kcoord(fr, r, VI_LOAD(ki), &t);
+        ktf_pos(&fr->tf, VF_LOAD(vi), &eo, &w);
+        col[0] = ktf_chan(&fr->tf, eo, w, 0);
+        col[1] = ktf_chan(&fr->tf, eo, w, 1);
+        col[2] = ktf_chan(&fr->tf, eo, w, 2);
+        if (sh->on) {
+            VF g[3], gg, pos, c, f, spec, f0;
+            const VF zero = VF_SET1(0.0f), one = VF_SET1(1.0f);
+            int a;
+            for (a = 0; a < 3; a++) {
+                VF ua = a == 0 ? u.x : (a == 1 ? u.y : u.z);
+                VF hi = VF_SET1((float)(v->n[a] - 1));
+                VF p = VF_ADD(ua, one), s = VF_SUB(ua, one), fp, fq;
+                p = VF_BLEND(p, hi, VF_CMPGT(p, hi));
+                s = VF_BLEND(s, zero, VF_CMPLT(s, zero));
+                if (a == 0) {
+                    fp = ktri(v, type, p, u.y, u.z);
+                    fq = ktri(v, type, s, u.y, u.z);
+                } else if (a == 1) {
+                    fp = ktri(v, type, u.x, p, u.z);
+                    fq = ktri(v, type, u.x, s, u.z);
+                } else {
+                    fp = ktri(v, type, u.x, u.y, p);
+                    fq = ktri(v, type, u.x, u.y, s);
+                }
+                g[a] = VF_DIV(VF_SUB(fp, fq), VF_SET1(2.0f * v->s[a]));
+            }
+            gg = VF_ADD(VF_ADD(VF_MUL(g[0], g[0]), VF_MUL(g[1], g[1])),
+                        VF_MUL(g[2], g[2]));
+            pos = VF_CMPGT(gg, zero);
+            c = VF_ADD(VF_ADD(VF_MUL(g[0], VF_SET1(r->d[0])),
+                              VF_MUL(g[1], VF_SET1(r->d[1]))),
+                       VF_MUL(g[2], VF_SET1(r->d[2])));
+            c = VF_AND(VF_FROMBITS(VI_SET1(0x7fffffff)), c);   /* fabsf */
+            c = VF_DIV(c, VF_SQRT(gg));
+            f = VF_ADD(VF_SET1(sh->ka), VF_MUL(VF_SET1(sh->kd), c));
+            if (sh->shininess == (float)(int32_t)sh->shininess &&
+                sh->shininess <= 256.0f) {
+                spec = kpow_int(c, (int32_t)sh->shininess);
+            } else {
+                float cs[W];
+                VF_STORE(cs, c);
+                for (q = 0; q < W; q++) cs[q] = ec_powf(cs[q], sh->shininess);
+                spec = VF_LOAD(cs);
+            }
+            spec = VF_MUL(VF_SET1(sh->ks), spec);
+            f0 = VF_SET1(sh->ka + sh->kd);
+            for (a = 0; a < 3; a++)
+                col[a] = VF_BLEND(VF_MUL(col[a], f0),
+                                  VF_ADD(VF_MUL(col[a], f), spec), pos);
+            if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+                VF den = VF_ADD(VF_ADD(one, VF_MUL(VF_SET1(sh->k1), t)),
+                                VF_MUL(VF_MUL(VF_SET1(sh->k2), t), t));
+                VF att = VF_DIV(one, den);
+                for (a = 0; a < 3; a++) col[a] = VF_MUL(col[a], att);
+            }
+        }
+        VF_STORE(rgb + j, col[0]);
+        VF_STORE(rgb + EC__BATCH + j, col[1]);
+        VF_STORE(rgb + 2 * EC__BATCH + j, col[2]);
+    }
+}
+
+#define KDEFINE(name, type)                                                \
+    static void KNAME(sample_##name)(const ec__frame *fr,                  \
+                                     const ec__ray *r, int32_t k0,         \
+                                     int32_t n, float *val, float *alpha)  \
+    {                                                                      \
+        ksample_ty(fr, r, k0, n, val, alpha, type);                        \
+    }                                                                      \
+    static void KNAME(shade_##name)(const ec__frame *fr, const ec__ray *r, \
+                                    int32_t k0, int32_t m,                 \
+                                    const int32_t *lane, const float *val, \
+                                    float *rgb)                            \
+    {                                                                      \
+        kshade_ty(fr, r, k0, m, lane, val, rgb, type);                     \
+    }
+KDEFINE(u8, EC_U8)
+KDEFINE(u16, EC_U16)
+KDEFINE(i16, EC_I16)
+KDEFINE(f32, EC_F32)
+#undef KDEFINE
+
+static const ec__kern KNAME(table)[4] = {
+    {KNAME(sample_u8), KNAME(shade_u8)},
+    {KNAME(sample_u16), KNAME(shade_u16)},
+    {KNAME(sample_i16), KNAME(shade_i16)},
+    {KNAME(sample_f32), KNAME(shade_f32)}
+};
