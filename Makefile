@@ -79,7 +79,7 @@ else
 SIMD := 0
 endif
 ifeq ($(SIMD),1)
-SIMD_SRC := src/simd/sse41.c src/simd/avx2.c
+SIMD_SRC := src/simd/sse41.c src/simd/avx2.c src/simd/avx2x4.c
 else
 BASEFLAGS += -DEC_NO_SIMD
 SIMD_SRC :=
@@ -130,12 +130,13 @@ $(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_intern
 # Only the kernel files get ISA flags (no -mfma: every path rounds alike).
 $(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
 $(O)/obj/src/simd/avx2.o $(O)/pic/src/simd/avx2.o: SIMD_FLAGS := -mavx2
+$(O)/obj/src/simd/avx2x4.o $(O)/pic/src/simd/avx2x4.o: SIMD_FLAGS := -mavx2
 
-$(O)/obj/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h include/endocast.h $(wildcard src/*.h)
+$(O)/obj/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h src/simd/vec128.h include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -c $< -o $@
 
-$(O)/pic/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h include/endocast.h $(wildcard src/*.h)
+$(O)/pic/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h src/simd/vec128.h include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -fPIC -c $< -o $@
 

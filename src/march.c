@@ -539,21 +539,27 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
                 break;
             }
         }
-        if (flags & EC__M_ALPHA) {
+        {
+            /* opacity alone decides where the ray stops (the same
+             * operations as ec__composite), so only the samples up to
+             * there are shaded */
+            float a = acc[3], wgt[EC__BATCH];
             for (j = 0; j < m; j++) {
-                acc[3] += (1.0f - acc[3]) * alpha[lane[j]];
-                if (acc[3] >= a_stop) break;
+                wgt[j] = (1.0f - a) * alpha[lane[j]];
+                a += wgt[j];
+                if (a >= a_stop) break;
             }
-        } else {
-            kern->shade(fr, r, k, m, lane, val, rgb);
-            for (j = 0; j < m; j++) {
-                float c3[3];
-                c3[0] = rgb[j];
-                c3[1] = rgb[EC__BATCH + j];
-                c3[2] = rgb[2 * EC__BATCH + j];
-                ec__composite(acc, alpha[lane[j]], c3);
-                if (acc[3] >= a_stop) break;
+            i = j < m ? j + 1 : m;
+            if (!(flags & EC__M_ALPHA)) {
+                int32_t q;
+                kern->shade(fr, r, k, i, lane, val, rgb);
+                for (q = 0; q < i; q++) {
+                    acc[0] += wgt[q] * rgb[q];
+                    acc[1] += wgt[q] * rgb[EC__BATCH + q];
+                    acc[2] += wgt[q] * rgb[2 * EC__BATCH + q];
+                }
             }
+            acc[3] = a;
         }
         if (j < m) {
             samples += (uint32_t)lane[j] + 1u;

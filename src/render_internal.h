@@ -85,6 +85,7 @@ const ec__kern *ec__kern_scalar(int32_t type);
 #if EC_HAVE_SIMD
 const ec__kern *ec__kern_sse41(int32_t type);
 const ec__kern *ec__kern_avx2(int32_t type);
+const ec__kern *ec__kern_avx2x4(int32_t type);
 #endif
 
 /* Everything a worker needs for one frame; read-only while workers run. */

@@ -37,6 +37,7 @@
 #define VI_LOAD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
 #define VIOTA _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)
 #define KNAME(x) avx2_##x
+#define KSMALL(type) ec__kern_avx2x4(type)
 #define VGATHER(b, off) \
     _mm256_i32gather_epi32((const int *)(const void *)(b), (off), 1)
 

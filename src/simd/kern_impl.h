@@ -22,7 +22,8 @@
  * Required macros: VF VI W, VF_SET1 VI_SET1 VF_ADD VF_SUB VF_MUL VF_DIV
  * VF_SQRT VF_AND VF_BLEND(a, b, m) (m ? b : a) VF_CMPGT VF_CMPLT VF_CVT
  * VI_CVTT VI_MIN VI_MUL VI_ADD VI_AND VI_SRLI VI_SRAI VI_SLLI VF_FROMBITS
- * VF_LOAD VF_STORE VI_LOAD VI_STORE VGATHER(base, off) VIOTA KNAME(x).
+ * VF_LOAD VF_STORE VI_LOAD VGATHER(base, off) VIOTA KNAME(x); optional
+ * KSMALL(type).
  */
 
 typedef struct kvec3 {
@@ -257,11 +258,26 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
     }
 }
 
+/* KSMALL(type), when defined, names narrower kernels that take batches of
+ * at most W/2 samples (the same bits, fewer idle lanes). */
+#ifdef KSMALL
+#define KSMALL_CALL(call, count, type)                                     \
+    do {                                                                   \
+        if ((count) <= W / 2) {                                            \
+            KSMALL(type)->call;                                            \
+            return;                                                        \
+        }                                                                  \
+    } while (0)
+#else
+#define KSMALL_CALL(call, count, type) ((void)0)
+#endif
+
 #define KDEFINE(name, type)                                                \
     static void KNAME(sample_##name)(const ec__frame *fr,                  \
                                      const ec__ray *r, int32_t k0,         \
                                      int32_t n, float *val, float *alpha)  \
     {                                                                      \
+        KSMALL_CALL(sample(fr, r, k0, n, val, alpha), n, type);            \
         ksample_ty(fr, r, k0, n, val, alpha, type);                        \
     }                                                                      \
     static void KNAME(shade_##name)(const ec__frame *fr, const ec__ray *r, \
@@ -269,6 +285,7 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
                                     const int32_t *lane, const float *val, \
                                     float *rgb)                            \
     {                                                                      \
+        KSMALL_CALL(shade(fr, r, k0, m, lane, val, rgb), m, type);         \
         kshade_ty(fr, r, k0, m, lane, val, rgb, type);                     \
     }
 KDEFINE(u8, EC_U8)
