@@ -381,18 +381,21 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
 
 /* ----------------------------------------------------- scalar kernels */
 
-EC_INLINE void sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
-                                int32_t k0, int32_t n, float *val,
-                                float *alpha, const int32_t type)
+EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                                    int32_t k0, int32_t n, float *val,
+                                    float *alpha, const int32_t type)
 {
     int32_t i;
+    uint32_t mask = 0;
     for (i = 0; i < n; i++) {
         float t = ec__sample_t(fr, k0 + i), c4[4];
         float x = coord(r, 0, t), y = coord(r, 1, t), z = coord(r, 2, t);
         val[i] = ec__sample_ty(fr->vol, type, x, y, z);
         ec__tf_eval(&fr->tf, val[i], c4);
         alpha[i] = c4[3];
+        if (c4[3] != 0.0f) mask |= 1u << i;
     }
+    return mask;
 }
 
 EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
@@ -414,11 +417,11 @@ EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
 }
 
 #define EC__SCALAR_KERN(name, type)                                        \
-    static void sample_##name(const ec__frame *fr, const ec__ray *r,       \
-                              int32_t k0, int32_t n, float *val,           \
-                              float *alpha)                                \
+    static uint32_t sample_##name(const ec__frame *fr, const ec__ray *r,   \
+                                  int32_t k0, int32_t n, float *val,       \
+                                  float *alpha)                            \
     {                                                                      \
-        sample_scalar_ty(fr, r, k0, n, val, alpha, type);                  \
+        return sample_scalar_ty(fr, r, k0, n, val, alpha, type);           \
     }                                                                      \
     static void shade_##name(const ec__frame *fr, const ec__ray *r,        \
                              int32_t k0, int32_t m, const int32_t *lane,   \
@@ -463,6 +466,18 @@ const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
 
 /* -------------------------------------------------------------- march */
 
+/* Index of the lowest set bit of x != 0. */
+static inline int32_t lowest_bit(uint32_t x)
+{
+#if defined(__GNUC__)
+    return (int32_t)__builtin_ctz(x);
+#else
+    int32_t i = 0;
+    while (!(x & 1u)) x >>= 1, i++;
+    return i;
+#endif
+}
+
 /* The march: at each batch head the classification decides whether to
  * jump; otherwise the next EC__BATCH samples are evaluated together (an
  * empty sample past the head is evaluated instead of skipped, which
@@ -493,6 +508,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     while (k < k_out) {
         float val[EC__BATCH], alpha[EC__BATCH], rgb[3 * EC__BATCH];
         int32_t lane[EC__BATCH], n, m, i, j;
+        uint32_t mask;
         if (skip) {
             const ec__class *cl = fr->cls;
             float t = ec__sample_t(fr, k);
@@ -522,12 +538,20 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         }
         if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
         n = k_out - k < EC__BATCH ? k_out - k : EC__BATCH;
-        kern->sample(fr, r, k, n, val, alpha);
-        for (m = 0, i = 0; i < n; i++)
-            if (alpha[i] != 0.0f) lane[m++] = i;
-        if (m == 0) {
+        mask = kern->sample(fr, r, k, n, val, alpha);
+        if (mask == 0) {
             samples += (uint32_t)n;
             k += n;
+            continue;
+        }
+        for (m = 0; mask; mask &= mask - 1u) lane[m++] = lowest_bit(mask);
+        if (o->k_first < 0 && lane[0] > 0 && !(flags & EC__M_FIRST)) {
+            /* start the next batch at the first non-empty sample, so that
+             * the samples a ray composites fill as few batches as they
+             * can (each shading call costs about the same for 1 lane as
+             * for all) */
+            samples += (uint32_t)lane[0];
+            k += lane[0];
             continue;
         }
         if (o->k_first < 0) {

@@ -67,9 +67,10 @@ struct ec__ray;
  * so every ISA gives the same bits. */
 typedef struct ec__kern {
     /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
-     * (1 <= n <= EC__BATCH, all inside the domain): val[i], alpha[i]. */
-    void (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
-                   int32_t k0, int32_t n, float *val, float *alpha);
+     * (1 <= n <= EC__BATCH, all inside the domain): val[i], alpha[i];
+     * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
+    uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
+                       int32_t k0, int32_t n, float *val, float *alpha);
     /* Colour of the m samples k0 + lane[j] (values val[lane[j]]): TF
      * colour, shaded when fr->shade.on; rgb[c * EC__BATCH + j]. */
     void (*shade)(const struct ec__frame *fr, const struct ec__ray *r,

@@ -22,6 +22,8 @@
 #define VF_BLEND(a, b, m) _mm256_blendv_ps((a), (b), (m))
 #define VF_CMPGT(a, b) _mm256_cmp_ps((a), (b), _CMP_GT_OQ)
 #define VF_CMPLT(a, b) _mm256_cmp_ps((a), (b), _CMP_LT_OQ)
+#define VF_CMPNEQ(a, b) _mm256_cmp_ps((a), (b), _CMP_NEQ_UQ)
+#define VF_MASK _mm256_movemask_ps
 #define VF_CVT _mm256_cvtepi32_ps
 #define VI_CVTT _mm256_cvttps_epi32
 #define VI_MIN _mm256_min_epi32

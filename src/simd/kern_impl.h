@@ -20,7 +20,7 @@
  * kernels.
  *
  * Required macros: VF VI W, VF_SET1 VI_SET1 VF_ADD VF_SUB VF_MUL VF_DIV
- * VF_SQRT VF_AND VF_BLEND(a, b, m) (m ? b : a) VF_CMPGT VF_CMPLT VF_CVT
+ * VF_SQRT VF_AND VF_BLEND(a, b, m) (m ? b : a) VF_CMPGT VF_CMPLT VF_CMPNEQ (unordered: true) VF_MASK VF_CVT
  * VI_CVTT VI_MIN VI_MUL VI_ADD VI_AND VI_SRLI VI_SRAI VI_SLLI VF_FROMBITS
  * VF_LOAD VF_STORE VI_LOAD VGATHER(base, off) VIOTA KNAME(x); optional
  * KSMALL(type).
@@ -147,11 +147,12 @@ EC_INLINE kvec3 kcoord(const ec__frame *fr, const ec__ray *r, VI kk, VF *t)
     return u;
 }
 
-EC_INLINE void ksample_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
-                          int32_t n, float *val, float *alpha,
-                          const int32_t type)
+EC_INLINE uint32_t ksample_ty(const ec__frame *fr, const ec__ray *r,
+                              int32_t k0, int32_t n, float *val, float *alpha,
+                              const int32_t type)
 {
     int32_t i;
+    uint32_t mask = 0;
     for (i = 0; i < n; i += W) {
         /* lanes past n repeat the last sample: inside the domain */
         VI kk = VI_MIN(VI_ADD(VI_SET1(k0 + i), VIOTA), VI_SET1(k0 + n - 1));
@@ -160,9 +161,13 @@ EC_INLINE void ksample_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
         kvec3 u = kcoord(fr, r, kk, &t);
         v = ktri(fr->vol, type, u.x, u.y, u.z);
         ktf_pos(&fr->tf, v, &eo, &w);
+        VF a;
         VF_STORE(val + i, v);
-        VF_STORE(alpha + i, ktf_chan(&fr->tf, eo, w, 3));
+        a = ktf_chan(&fr->tf, eo, w, 3);
+        VF_STORE(alpha + i, a);
+        mask |= (uint32_t)VF_MASK(VF_CMPNEQ(a, VF_SET1(0.0f))) << i;
     }
+    return mask & ((1u << n) - 1u);
 }
 
 /* c^e by squaring (spec_pow in march.c) for a small integer e. */
@@ -261,31 +266,31 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
 /* KSMALL(type), when defined, names narrower kernels that take batches of
  * at most W/2 samples (the same bits, fewer idle lanes). */
 #ifdef KSMALL
-#define KSMALL_CALL(call, count, type)                                     \
-    do {                                                                   \
-        if ((count) <= W / 2) {                                            \
-            KSMALL(type)->call;                                            \
-            return;                                                        \
-        }                                                                  \
-    } while (0)
+#define KSMALL_OK(count) ((count) <= W / 2)
 #else
-#define KSMALL_CALL(call, count, type) ((void)0)
+#define KSMALL_OK(count) 0
+#define KSMALL(type) ((const ec__kern *)0)
 #endif
 
 #define KDEFINE(name, type)                                                \
-    static void KNAME(sample_##name)(const ec__frame *fr,                  \
-                                     const ec__ray *r, int32_t k0,         \
-                                     int32_t n, float *val, float *alpha)  \
+    static uint32_t KNAME(sample_##name)(const ec__frame *fr,              \
+                                         const ec__ray *r, int32_t k0,     \
+                                         int32_t n, float *val,            \
+                                         float *alpha)                     \
     {                                                                      \
-        KSMALL_CALL(sample(fr, r, k0, n, val, alpha), n, type);            \
-        ksample_ty(fr, r, k0, n, val, alpha, type);                        \
+        if (KSMALL_OK(n)) return KSMALL(type)->sample(fr, r, k0, n, val,   \
+                                                      alpha);              \
+        return ksample_ty(fr, r, k0, n, val, alpha, type);                 \
     }                                                                      \
     static void KNAME(shade_##name)(const ec__frame *fr, const ec__ray *r, \
                                     int32_t k0, int32_t m,                 \
                                     const int32_t *lane, const float *val, \
                                     float *rgb)                            \
     {                                                                      \
-        KSMALL_CALL(shade(fr, r, k0, m, lane, val, rgb), m, type);         \
+        if (KSMALL_OK(m)) {                                                \
+            KSMALL(type)->shade(fr, r, k0, m, lane, val, rgb);             \
+            return;                                                        \
+        }                                                                  \
         kshade_ty(fr, r, k0, m, lane, val, rgb, type);                     \
     }
 KDEFINE(u8, EC_U8)

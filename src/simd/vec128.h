@@ -22,6 +22,8 @@
 #define VF_BLEND(a, b, m) _mm_blendv_ps((a), (b), (m))
 #define VF_CMPGT _mm_cmpgt_ps
 #define VF_CMPLT _mm_cmplt_ps
+#define VF_CMPNEQ _mm_cmpneq_ps
+#define VF_MASK _mm_movemask_ps
 #define VF_CVT _mm_cvtepi32_ps
 #define VI_CVTT _mm_cvttps_epi32
 #define VI_MIN _mm_min_epi32
