@@ -197,8 +197,10 @@ run "brute frame" "$R" $BASE $cam --method brute --out "$T/brute.png" &&
     run "block frame" "$R" $BASE $cam --method block --out "$T/block.png" &&
     run "ideal frame" "$R" $BASE $cam --method ideal --out "$T/ideal.png" &&
     run "ns 16 frame" "$R" $BASE $cam --ns 16 --out "$T/ns16.png" &&
-    run "2 threads frame" "$R" $BASE $cam --threads 2 --out "$T/thr.png" && {
-    for m in brute block ideal ns16 thr; do
+    run "2 threads frame" "$R" $BASE $cam --threads 2 --out "$T/thr.png" &&
+    run "all cores frame" "$R" $BASE $cam --threads 0 --out "$T/thr0.png" &&
+    run "scalar frame" "$R" $BASE $cam --isa scalar --out "$T/scalar.png" && {
+    for m in brute block ideal ns16 thr thr0 scalar; do
         if cmp -s "$T/a.png" "$T/$m.png"; then
             ok "progressive == $m (cmp)"
         else
@@ -283,7 +285,8 @@ fails "--step -1" 2 "$R" --volume "$V" --tf "$TF" --step -1
 fails "--ert 1" 2 "$R" --volume "$V" --tf "$TF" --ert 1
 fails "--shade maybe" 2 "$R" --volume "$V" --tf "$TF" --shade maybe
 fails "--leaf 1" 2 "$R" --volume "$V" --tf "$TF" --leaf 1
-fails "--threads 0" 2 "$R" --volume "$V" --tf "$TF" --threads 0
+fails "--threads -1" 2 "$R" --volume "$V" --tf "$TF" --threads -1
+fails "--isa bogus" 2 "$R" --volume "$V" --tf "$TF" --isa neon
 fails "--repeat 0" 2 "$R" --volume "$V" --tf "$TF" --repeat 0
 fails "--frames 0" 2 "$R" --volume "$V" --tf "$TF" --path "$PATHF" --frames 0
 fails "--frames without --path" 2 "$R" --volume "$V" --tf "$TF" --frames 2
