@@ -79,6 +79,25 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
                                                 c->line_size);
     }
     if (!c->blk_t || !c->blk_n || !c->scratch_line) goto oom;
+    {
+        /* AND pyramid of blk_n, halving until one cube remains */
+        size_t tot = 0;
+        int32_t l = 0, d[3];
+        for (a = 0; a < 3; a++) d[a] = c->pb[a];
+        while ((d[0] > 1 || d[1] > 1 || d[2] > 1) &&
+               l + 1 < EC_PYR_MAX_LEVELS) {
+            l++;
+            for (a = 0; a < 3; a++) {
+                d[a] = (d[a] + 1) / 2;
+                c->nh_dims[l][a] = d[a];
+            }
+            c->nh_off[l] = tot;
+            tot += (size_t)d[0] * (size_t)d[1] * (size_t)d[2];
+        }
+        c->nh_levels = l + 1;
+        c->blk_nh = (uint8_t *)ec__calloc(ctx, tot ? tot : 1, 1);
+        if (!c->blk_nh) goto oom;
+    }
     bits = (size_t)pyr->leaf * pyr->leaf * pyr->leaf;
     c->wpb = (int32_t)((bits + 63) / 64);
     for (a = 0; a < 3; a++) {
@@ -120,6 +139,7 @@ void ec__class_free(const ec_ctx *ctx, ec__class *c)
     int a;
     ec__free(ctx, c->blk_t);
     ec__free(ctx, c->blk_n);
+    ec__free(ctx, c->blk_nh);
     ec__free(ctx, c->cell_t);
     ec__free(ctx, c->cell_n);
     ec__free(ctx, c->nzc);
@@ -136,7 +156,7 @@ void ec__class_free(const ec_ctx *ctx, ec__class *c)
         ec__free(ctx, c->cmod[a]);
         c->cdiv[a] = c->cmod[a] = NULL;
     }
-    c->blk_t = c->blk_n = NULL;
+    c->blk_t = c->blk_n = c->blk_nh = NULL;
     c->cell_t = c->cell_n = NULL;
     c->nzc = NULL;
 }
@@ -164,6 +184,35 @@ static void erode3(uint8_t *g, const int32_t d[3], uint8_t *line)
                     g[base + st * (size_t)i] =
                         (uint8_t)(line[i] & line[i + 1] & line[i + 2]);
             }
+    }
+}
+
+/* Level l of the AND pyramid from level l - 1 (level 0: blk_n). */
+static void nh_build(ec__class *c)
+{
+    int32_t l;
+    for (l = 1; l < c->nh_levels; l++) {
+        const uint8_t *src = l == 1 ? c->blk_n : c->blk_nh + c->nh_off[l - 1];
+        const int32_t *sd = l == 1 ? c->pb : c->nh_dims[l - 1];
+        const int32_t *dd = c->nh_dims[l];
+        uint8_t *dst = c->blk_nh + c->nh_off[l];
+        int32_t i, j, k, di, dj, dk;
+        for (k = 0; k < dd[2]; k++)
+            for (j = 0; j < dd[1]; j++)
+                for (i = 0; i < dd[0]; i++) {
+                    uint8_t v = 1;
+                    for (dk = 0; dk < 2; dk++)
+                        for (dj = 0; dj < 2; dj++)
+                            for (di = 0; di < 2; di++) {
+                                int32_t x = 2 * i + di, y = 2 * j + dj;
+                                int32_t z = 2 * k + dk;
+                                if (x < sd[0] && y < sd[1] && z < sd[2])
+                                    v &= src[(size_t)x + (size_t)sd[0] *
+                                             ((size_t)y + (size_t)sd[1] * z)];
+                            }
+                    dst[(size_t)i + (size_t)dd[0] *
+                        ((size_t)j + (size_t)dd[1] * k)] = v;
+                }
     }
 }
 
@@ -355,6 +404,7 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
                     (uint8_t)v;
             }
     erode3(c->blk_n, c->pb, c->scratch_line);
+    nh_build(c);
     if (c->cell_t) {
         cls_job jb;
         jb.pyr = pyr;

@@ -681,12 +681,100 @@ static double dda(const ec__frame *fr, const ec__ray *r, double t0,
     }
 }
 
+/* The block walk of dda() (cubes of edge B over the padded leaf grid,
+ * flags blk_n), taking whole cubes of the AND pyramid of blk_n at once: a
+ * pyramid cube whose flag is 1 contains only leaf blocks whose flag is 1,
+ * so the walk finds the same first leaf block with flag 0, and the t at
+ * which the ray enters it comes from the same plane-crossing formula. On
+ * leaving a pyramid cube, the leaf index along the other axes is recomputed
+ * from the ray and clamped into the cube's range, which the ray cannot have
+ * left on those axes before its exit. */
+static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
+                         double cap)
+{
+    const ec__class *cl = fr->cls;
+    const double size = (double)fr->leaf;
+    const int32_t *dims = fr->pyr->nb[0], *pb = cl->pb;
+    double tin = t0, tout = cap, t, inv[3];
+    int32_t p[3], stp[3];
+    int a;
+    for (a = 0; a < 3; a++) inv[a] = r->inv_ud[a] * (double)fr->dt;
+    for (a = 0; a < 3; a++) {
+        double ue = r->ue[a], ud = r->ud[a];
+        double lo = -size, hi = ((double)dims[a] + 1.0) * size;
+        if (ud == 0.0) {
+            if (ue < lo || ue > hi) return cap;
+            continue;
+        }
+        {
+            double t1 = (lo - ue) / ud, t2 = (hi - ue) / ud;
+            if (t1 > t2) { double x = t1; t1 = t2; t2 = x; }
+            if (t1 > tin) tin = t1;
+            if (t2 < tout) tout = t2;
+        }
+    }
+    if (tin >= tout) return cap;
+    t = tin;
+    for (a = 0; a < 3; a++) {
+        double u = (double)r->ue[a] + t * (double)r->ud[a];
+        double f = floor(u / size);
+        if (f < -1.0) f = -1.0;
+        if (f > (double)dims[a]) f = (double)dims[a];
+        /* on the exit face, start in the block the ray goes into */
+        if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
+        p[a] = (int32_t)f + 1;       /* padded index */
+        stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
+    }
+    for (;;) {
+        double best = 1e300;
+        int32_t l = 0, an = -1, np;
+        if (!cl->blk_n[(size_t)p[0] + (size_t)pb[0] *
+                       ((size_t)p[1] + (size_t)pb[1] * (size_t)p[2])])
+            return t;
+        while (l + 1 < cl->nh_levels) {
+            const int32_t *d = cl->nh_dims[l + 1];
+            int32_t s1 = l + 1;
+            if (!cl->blk_nh[cl->nh_off[l + 1] + (size_t)(p[0] >> s1) +
+                            (size_t)d[0] * ((size_t)(p[1] >> s1) +
+                                            (size_t)d[1] *
+                                            (size_t)(p[2] >> s1))])
+                break;
+            l++;
+        }
+        for (a = 0; a < 3; a++) {
+            int32_t q = p[a] >> l, edge;
+            double tm;
+            if (!stp[a]) continue;
+            edge = stp[a] > 0 ? (q + 1) << l : q << l;
+            tm = ((double)(edge - 1) * size - (double)r->ue[a]) * inv[a];
+            if (tm < best) {
+                best = tm;
+                an = a;
+            }
+        }
+        if (an < 0 || best >= tout) return cap;
+        if (best > t) t = best;
+        np = stp[an] > 0 ? ((p[an] >> l) + 1) << l : ((p[an] >> l) << l) - 1;
+        if (np < 0 || np > dims[an] + 1) return cap;
+        if (l > 0)
+            for (a = 0; a < 3; a++) {
+                int32_t q0, q1;
+                double f;
+                if (a == an || !stp[a]) continue;
+                q0 = (p[a] >> l) << l;
+                q1 = q0 + (1 << l) - 1;
+                if (q1 > dims[a] + 1) q1 = dims[a] + 1;
+                f = floor(((double)r->ue[a] + t * (double)r->ud[a]) / size) + 1.0;
+                p[a] = f < (double)q0 ? q0 : (f > (double)q1 ? q1 : (int32_t)f);
+            }
+        p[an] = np;
+    }
+}
+
 void ec__corridors(const ec__frame *fr, const ec__ray *r, double t0,
                    double cap_b, double cap_v, double *dv, double *db)
 {
-    const ec__class *c = fr->cls;
-    double b = dda(fr, r, t0, cap_b, (double)fr->leaf, fr->pyr->nb[0],
-                   c->blk_n);
+    double b = dda_blocks(fr, r, t0, cap_b);
     double w = b;
     if (b < cap_v) w = dda(fr, r, b, cap_v, 1.0, fr->nc, NULL);
     *db = b;

@@ -18,6 +18,13 @@ typedef struct ec__class {
     uint8_t *blk_n;        /* padded leaf grid: block and its 26 neighbours
                               transparent */
     int32_t pb[3];         /* padded leaf grid dims: nb + 2 */
+    uint8_t *blk_nh;       /* AND pyramid of blk_n: level l >= 1 holds, per
+                              cube of 2^l x 2^l x 2^l padded leaf blocks
+                              (clipped to the grid), the AND of their
+                              blk_n; level l starts at nh_off[l] */
+    int32_t nh_levels;     /* levels 1 .. nh_levels - 1 exist */
+    int32_t nh_dims[EC_PYR_MAX_LEVELS][3];
+    size_t nh_off[EC_PYR_MAX_LEVELS];
     int32_t wpb;           /* 64-bit words a block of cell bits */
     uint64_t *cell_t;      /* cells: transparent (NULL if unused) */
     uint64_t *cell_n;      /* padded blocks of cells: cell and its 26
