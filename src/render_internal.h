@@ -18,6 +18,13 @@ typedef struct ec__class {
     uint8_t *blk_n;        /* padded leaf grid: block and its 26 neighbours
                               transparent */
     int32_t pb[3];         /* padded leaf grid dims: nb + 2 */
+    uint8_t *blk_nh;       /* AND pyramid of blk_n: level l >= 1 holds, per
+                              cube of 2^l x 2^l x 2^l padded leaf blocks
+                              (clipped to the grid), the AND of their
+                              blk_n; level l starts at nh_off[l] */
+    int32_t nh_levels;     /* levels 1 .. nh_levels - 1 exist */
+    int32_t nh_dims[EC_PYR_MAX_LEVELS][3];
+    size_t nh_off[EC_PYR_MAX_LEVELS];
     int32_t wpb;           /* 64-bit words a block of cell bits */
     uint64_t *cell_t;      /* cells: transparent (NULL if unused) */
     uint64_t *cell_n;      /* padded blocks of cells: cell and its 26
@@ -56,6 +63,39 @@ static inline int ec__cellbit(const ec__class *cl, const uint64_t *bits,
     return ec__bit(bits + b * (size_t)cl->wpb, bit);
 }
 
+struct ec__frame;
+struct ec__ray;
+
+/* Samples are evaluated in batches of consecutive sample indices. */
+#define EC__BATCH 8
+
+/* Sampling kernels of one instruction set and scalar type. Each computes,
+ * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
+ * so every ISA gives the same bits. */
+typedef struct ec__kern {
+    /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
+     * (1 <= n <= EC__BATCH, all inside the domain): val[i], alpha[i];
+     * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
+    uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
+                       int32_t k0, int32_t n, float *val, float *alpha);
+    /* Colour of the m samples k0 + lane[j] (values val[lane[j]]): TF
+     * colour, shaded when fr->shade.on; rgb[c * EC__BATCH + j]. */
+    void (*shade)(const struct ec__frame *fr, const struct ec__ray *r,
+                  int32_t k0, int32_t m, const int32_t *lane,
+                  const float *val, float *rgb);
+} ec__kern;
+
+/* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
+ * ones when the ISA is not built in or the volume's byte offsets exceed
+ * the 32-bit range of the gathers. */
+const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v);
+const ec__kern *ec__kern_scalar(int32_t type);
+#if EC_HAVE_SIMD
+const ec__kern *ec__kern_sse41(int32_t type);
+const ec__kern *ec__kern_avx2(int32_t type);
+const ec__kern *ec__kern_avx2x4(int32_t type);
+#endif
+
 /* Everything a worker needs for one frame; read-only while workers run. */
 typedef struct ec__frame {
     const ec_volume *vol;
@@ -73,6 +113,7 @@ typedef struct ec__frame {
     float s_min;
     int32_t method;
     int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
+    const ec__kern *kern;  /* sampling kernels for isa and the volume */
     int32_t corridors;     /* 1: corridor starts are valid this frame */
     double eta;            /* slack for float rounding, in cells: corridors
                               keep the separation below 1 - eta cells (or
@@ -120,7 +161,8 @@ enum {
     EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
     EC__M_CELLS = 2,       /* jump over transparent cells */
     EC__M_FIRST = 4,       /* stop at the first non-empty sample */
-    EC__M_DBLOCK = 8       /* record k_dblock (progressive_paper) */
+    EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */
+    EC__M_ALPHA = 16       /* opacity only: no colour, no shading */
 };
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
