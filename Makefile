@@ -105,7 +105,7 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
-        gates nothreads headers fuzz \
+        gates nothreads nosimd headers fuzz \
         demo bench deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
@@ -203,7 +203,16 @@ sanitize: check-asan check-tsan
 
 # Release gates: only ec_* exported; a no-threads build has no pthread
 # symbols; the public headers compile as C99 -pedantic and as C++.
-gates: symbols nothreads headers
+gates: symbols nothreads nosimd headers
+
+# The portable build: SIMD kernels switched off, the whole suite must pass
+# (EC_LOSSLESS_CASES keeps it short; the default build runs the full set).
+nosimd:
+	$(MAKE) O=$(O)-nosimd SIMD=0 WERROR=$(WERROR) SKIP_CTYPES=1 \
+	    EC_LOSSLESS_CASES=$${EC_LOSSLESS_CASES:-500} check
+	@if nm $(O)-nosimd/libendocast.a | grep -q 'avx2_\|sse41_'; then \
+	    echo "nosimd: SIMD=0 build contains SIMD kernels"; exit 1; fi
+	@echo "nosimd: SIMD=0 build passes the suite with the scalar path only"
 
 nothreads:
 	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 \
