@@ -351,7 +351,8 @@ static double sep_rate(const ec__frame *fr, const float d[3],
     if (c < 0.0) c = 0.0;
     if (c > 1.0) c = 1.0;
     for (a = 0; a < 3; a++) {
-        double w = fabs((double)d[a] - c * (double)dn[a]) / fr->vol->s[a];
+        /* times the rounded reciprocal: within the 1e-5 of the margin */
+        double w = fabs((double)d[a] - c * (double)dn[a]) * fr->inv_s[a];
         if (w > r) r = w;
     }
     return r * (1.0 + 1e-5) + 1e-6 / fr->s_min;
@@ -418,8 +419,10 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             const double kv = 1.0 - fr->eta, kb = kv * fr->leaf;
             for (q = 0; q < n; q++) {
                 size_t j = (size_t)ny[q] * fr->w + nx[q];
-                double ru = sep_rate(fr, ray.d, fr->dirs + 3 * j);
-                double lv = kv / ru, lb = kb / ru;
+                /* a relative rounding of 2^-52 in the lengths is far
+                 * inside the slack eta (ALGORITHM.md) */
+                double iru = 1.0 / sep_rate(fr, ray.d, fr->dirs + 3 * j);
+                double lv = kv * iru, lb = kb * iru;
                 if ((double)fr->dv[j] < lv) lv = fr->dv[j];
                 if ((double)fr->db[j] < lb) lb = fr->db[j];
                 if (lv > L) L = lv;
@@ -542,6 +545,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     if (st->max_level < -1)
         return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
                       (int)st->max_level);
+    for (a = 0; a < 3; a++) fr->inv_s[a] = 1.0 / (double)v->s[a];
     fr->s_min = v->s[0];
     if (v->s[1] < fr->s_min) fr->s_min = v->s[1];
     if (v->s[2] < fr->s_min) fr->s_min = v->s[2];

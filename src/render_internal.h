@@ -110,6 +110,7 @@ typedef struct ec__frame {
     int32_t k_tmax;        /* last sample index with t_k <= t_max */
     float a_stop;          /* 1 - eps */
     float s_min;
+    double inv_s[3];       /* 1 / spacing, for the corridor separation rate */
     int32_t method;
     int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
     const ec__kern *kern;  /* sampling kernels for isa and the volume */
