@@ -72,7 +72,7 @@ IO_PC += zlib
 endif
 
 CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
-            src/classify.c src/march.c src/render.c src/sched.c src/cpu.c
+            src/classify.c src/distance.c src/march.c src/render.c src/sched.c src/cpu.c
 IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c
 LIB_SRC := $(CORE_SRC) $(IO_SRC)
 

@@ -99,15 +99,18 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
         c->margin = (float)(mag / 65536.0) + 16.0f * FLT_MIN;
     }
     if (cells) {
-        size_t e1 = (size_t)pyr->leaf + 1, e2 = (size_t)pyr->leaf + 2;
+        size_t e1 = (size_t)pyr->leaf + 1;
         c->scratch_id = (int32_t *)ec__calloc(ctx, (size_t)n_workers * e1 * e1 * e1,
                                               sizeof(int32_t));
+        c->cell_t = (uint64_t *)ec__calloc(ctx, nb * (size_t)c->wpb, 8);
+        if (!c->scratch_id || !c->cell_t) goto oom;
+    }
+    if (cells >= 2) {
+        size_t e2 = (size_t)pyr->leaf + 2;
         c->scratch_t = (uint8_t *)ec__calloc(ctx, (size_t)n_workers * e2 * e2 * e2,
                                              1);
-        if (!c->scratch_id || !c->scratch_t) goto oom;
-        c->cell_t = (uint64_t *)ec__calloc(ctx, nb * (size_t)c->wpb, 8);
         c->cell_n = (uint64_t *)ec__calloc(ctx, npb * (size_t)c->wpb, 8);
-        if (!c->cell_t || !c->cell_n) goto oom;
+        if (!c->scratch_t || !c->cell_n) goto oom;
     }
     return EC_OK;
 oom:
@@ -361,6 +364,6 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
         jb.tf = tf;
         jb.c = c;
         ec__pool_run(pool, cells_t_slab, &jb, nb[2]);
-        ec__pool_run(pool, cells_n_slab, &jb, nb[2] + 2);
+        if (c->cell_n) ec__pool_run(pool, cells_n_slab, &jb, nb[2] + 2);
     }
 }

@@ -34,12 +34,12 @@ const char *ec_status_str(ec_status s)
 }
 
 static const char *const method_names[] = {
-    "brute", "block", "ideal", "progressive_paper", "progressive"
+    "brute", "block", "ideal", "progressive_paper", "progressive", "distance"
 };
 
 const char *ec_method_name(int32_t method)
 {
-    if (method < 0 || method > EC_PROGRESSIVE) return NULL;
+    if (method < 0 || method >= EC_N_METHODS) return NULL;
     return method_names[method];
 }
 
@@ -47,7 +47,7 @@ ec_status ec_method_from_name(const char *name, int32_t *method)
 {
     int32_t i;
     if (!name || !method) return EC_EINVAL;
-    for (i = 0; i <= EC_PROGRESSIVE; i++) {
+    for (i = 0; i < EC_N_METHODS; i++) {
         if (strcmp(name, method_names[i]) == 0) {
             *method = i;
             return EC_OK;

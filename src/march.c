@@ -379,6 +379,24 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
     }
 }
 
+/* Sample k lies in cell c with distance-map value D >= 1: every cell of
+ * the cube of chessboard radius D - 1 around c is transparent (distance.c).
+ * Jump past that cube, clipped to the cell grid (samples lie in the grid).
+ * D = 1 gives the cell itself: its samples are empty too, and leaving it
+ * by one verified jump costs about what evaluating its two or three
+ * samples would, without their interpolation. */
+static int32_t jump_dist(const ec__frame *fr, const ec__ray *r, int32_t k,
+                         const int32_t c[3], int32_t D)
+{
+    int32_t b0[3], b1[3];
+    int a;
+    for (a = 0; a < 3; a++) {
+        b0[a] = c[a] - (D - 1) > 0 ? c[a] - (D - 1) : 0;
+        b1[a] = c[a] + (D - 1) < fr->nc[a] - 1 ? c[a] + (D - 1) : fr->nc[a] - 1;
+    }
+    return jump_box(fr, r, k, b0, b1);
+}
+
 /* -------------------------------------------------------------- march */
 
 EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
@@ -409,6 +427,19 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
         u[0] = coord(r, 0, t);
         u[1] = coord(r, 1, t);
         u[2] = coord(r, 2, t);
+        if (flags & EC__M_DIST) {
+            /* distance map: jump from any transparent cell */
+            int32_t c[3], D;
+            c[0] = ec__cell(u[0], fr->n[0]);
+            c[1] = ec__cell(u[1], fr->n[1]);
+            c[2] = ec__cell(u[2], fr->n[2]);
+            D = fr->dist[(size_t)c[0] + (size_t)fr->nc[0] *
+                         ((size_t)c[1] + (size_t)fr->nc[1] * (size_t)c[2])];
+            if (D) {
+                k = jump_dist(fr, r, k, c, D);
+                continue;
+            }
+        }
         if (skip) {
             const ec__class *cl = fr->cls;
             int32_t c[3];

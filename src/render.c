@@ -31,6 +31,9 @@ struct ec_render {
     float *dv, *db, *dirs;
     int32_t *kfirst;
     ec__class cls;
+    ec__dist dist;         /* distance map, allocated for EC_DISTANCE */
+    int dist_valid;        /* the map matches the current classification */
+    double classify_ms;    /* classification time of the current frame */
     /* TF */
     float *tf_raw, *tf_table, *tf_tmp;
     int32_t tf_m;
@@ -94,6 +97,7 @@ static void free_buffers(ec_render *r)
     ec__free(c, r->tf_tmp);
     ec__free(c, r->ws);
     ec__class_free(c, &r->cls);
+    ec__dist_free(c, &r->dist);
 }
 
 ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
@@ -103,7 +107,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     ec_render *r;
     size_t npix, n;
     ec_status st;
-    int need_aux, need_cells;
+    int need_aux, need_cells, need_dist;
+    const uint32_t all_methods = (1u << EC_N_METHODS) - 1u;
     if (out) *out = NULL;
     if (!ctx) return EC_EINVAL;
     if (!pyr || !desc || !out)
@@ -121,8 +126,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (d.outputs & ~(uint32_t)(EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP))
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown output bits 0x%x",
                            (unsigned)d.outputs);
-    if (d.methods == 0) d.methods = 0x1fu;
-    if (d.methods & ~0x1fu)
+    if (d.methods == 0) d.methods = all_methods;
+    if (d.methods & ~all_methods)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown method bits 0x%x",
                            (unsigned)d.methods);
     if (d.n_threads < 0 || d.n_threads > 256)
@@ -141,7 +146,10 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     npix = (size_t)r->w * (size_t)r->h;
     need_aux = (d.methods & (EC_METHOD_BIT(EC_PROGRESSIVE) |
                              EC_METHOD_BIT(EC_PROGRESSIVE_PAPER))) != 0;
-    need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) != 0;
+    need_dist = (d.methods & EC_METHOD_BIT(EC_DISTANCE)) != 0;
+    /* progressive: cell and neighbourhood bits; distance: cell bits */
+    need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) ? 2
+                 : need_dist ? 1 : 0;
     if (d.outputs & EC_OUT_RGBA) r->rgba = (float *)ec__calloc(ctx, npix, 16);
     if (d.outputs & EC_OUT_DEPTH) r->z = (float *)ec__calloc(ctx, npix, 4);
     if (d.outputs & EC_OUT_SKIP) r->s = (float *)ec__calloc(ctx, npix, 4);
@@ -149,7 +157,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->dv = (float *)ec__calloc(ctx, npix, 4);
         r->db = (float *)ec__calloc(ctx, npix, 4);
     }
-    if (need_cells) r->dirs = (float *)ec__calloc(ctx, npix, 3 * sizeof(float));
+    if (need_cells == 2)
+        r->dirs = (float *)ec__calloc(ctx, npix, 3 * sizeof(float));
     if (d.methods & EC_METHOD_BIT(EC_IDEAL))
         r->kfirst = (int32_t *)ec__calloc(ctx, npix, 4);
     r->ws = (ec__wstats *)ec__calloc(ctx, (size_t)r->n_threads,
@@ -157,10 +166,13 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (((d.outputs & EC_OUT_RGBA) && !r->rgba) ||
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
-        (need_aux && (!r->dv || !r->db)) || (need_cells && !r->dirs) ||
+        (need_aux && (!r->dv || !r->db)) || (need_cells == 2 && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
     if (ec__class_alloc(ctx, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
+        goto oom;
+    if (need_dist &&
+        ec__dist_alloc(ctx, pyr, r->n_threads, &r->dist) != EC_OK)
         goto oom;
     st = ec__pool_create(ctx, r->n_threads, &r->pool);
     if (st != EC_OK) {
@@ -244,15 +256,22 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     r->tf_lref = tf->l_ref;
     r->tf_dt = 0.0;
     r->class_valid = 0;
+    r->dist_valid = 0;
     return EC_OK;
 }
 
+/* A one-time cost, reported as > 0 even below the clock's resolution so
+ * that the stats say which frame paid it. */
+static double positive_ms(double ms) { return ms > 1e-6 ? ms : 1e-6; }
+
 /* Corrects the table for dt; reclassifies when the set of zero-opacity
- * entries changed (or was never classified). */
+ * entries changed (or was never classified), which also invalidates the
+ * distance map, and records the time in r->classify_ms (0 otherwise). */
 static void prepare_tf(ec_render *r, double dt, double lref)
 {
     int32_t i;
     int same = r->class_valid;
+    r->classify_ms = 0.0;
     if (r->tf_dt == dt && r->class_valid) return;
     ec__tf_correct(r->tf_raw, r->tf_m, dt, lref, r->tf_tmp);
     for (i = 0; i < r->tf_m && same; i++)
@@ -271,8 +290,11 @@ static void prepare_tf(ec_render *r, double dt, double lref)
                              ((double)r->tf_hi - (double)r->tf_lo));
     r->fr.tf.xmax = (float)(r->tf_m - 1);
     if (!same) {
+        double t0 = ec__now_ms();
         ec__classify(r->pyr, &r->fr.tf, &r->cls, r->pool);
         r->class_valid = 1;
+        r->dist_valid = 0;
+        r->classify_ms = positive_ms(ec__now_ms() - t0);
     }
 }
 
@@ -380,6 +402,9 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         break;
     case EC_BLOCK:
         ec__march(fr, &ray, 0, EC__M_BLOCKS, &o);
+        break;
+    case EC_DISTANCE:
+        ec__march(fr, &ray, 0, EC__M_DIST, &o);
         break;
     case EC_IDEAL:
         if (job->pass == 0) {
@@ -499,7 +524,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     int a, c;
     s = ec__camera_setup(&fr->cam, cam, r->w, r->h, &why);
     if (s != EC_OK) return R_FAIL(r, s, "%s", why);
-    if (st->method < EC_BRUTE || st->method > EC_PROGRESSIVE)
+    if (st->method < EC_BRUTE || st->method >= EC_N_METHODS)
         return R_FAIL(r, EC_EINVAL, "settings: unknown method %d",
                       (int)st->method);
     if (!(r->methods & EC_METHOD_BIT(st->method)))
@@ -599,6 +624,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     fr->db = r->db;
     fr->dirs = r->dirs;
     fr->kfirst = r->kfirst;
+    fr->dist = r->dist.d;
     lref = r->tf_lref > 0.0f ? (double)r->tf_lref : (double)fr->s_min;
     prepare_tf(r, dt, lref);
     /* Corridors need the float rounding of sample positions, at most
@@ -690,6 +716,15 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
     ec_memset(&fs, 0, sizeof fs);
     fs.struct_size = sizeof fs;
     fs.isa = r->fr.isa;
+    fs.classify_ms = r->classify_ms;
+    fs.distance_bytes = (uint64_t)r->dist.bytes;
+    if (st.method == EC_DISTANCE && !r->dist_valid) {
+        /* lazily, at the first distance frame after a reclassification */
+        double t0 = ec__now_ms();
+        ec__dist_build(r->pyr, &r->cls, &r->dist, r->pool);
+        r->dist_valid = 1;
+        fs.distance_ms = positive_ms(ec__now_ms() - t0);
+    }
     progressive = st.method == EC_PROGRESSIVE ||
                   st.method == EC_PROGRESSIVE_PAPER;
     n_levels = 1;

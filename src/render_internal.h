@@ -56,6 +56,18 @@ static inline int ec__cellbit(const ec__class *cl, const uint64_t *bits,
     return ec__bit(bits + b * (size_t)cl->wpb, bit);
 }
 
+/* Chessboard distance map of the cell transparency (distance.c). */
+#define EC__DIST_MAX 255
+typedef struct ec__dist {
+    uint8_t *d;            /* per cell, x fastest: chessboard distance in
+                              cells to the nearest non-transparent cell,
+                              saturated at EC__DIST_MAX; 0: not transparent */
+    int32_t nc[3];         /* cells per axis */
+    int32_t *scratch;      /* per worker: 3 lines of `line` ints */
+    size_t line;           /* longest grid line, cells */
+    size_t bytes;          /* memory held (map and scratch) */
+} ec__dist;
+
 /* Everything a worker needs for one frame; read-only while workers run. */
 typedef struct ec__frame {
     const ec_volume *vol;
@@ -86,6 +98,7 @@ typedef struct ec__frame {
     float *dirs;           /* progressive: unit direction of each cast ray
                               that later levels read (3 floats a pixel) */
     int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
+    const uint8_t *dist;   /* distance: ec__dist.d (NULL if not allocated) */
     /* current level */
     int32_t last_level;
     double r_v, r_b;       /* progressive_paper criteria of this level */
@@ -119,7 +132,8 @@ enum {
     EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
     EC__M_CELLS = 2,       /* jump over transparent cells */
     EC__M_FIRST = 4,       /* stop at the first non-empty sample */
-    EC__M_DBLOCK = 8       /* record k_dblock (progressive_paper) */
+    EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */
+    EC__M_DIST = 16        /* jump by the distance map (distance) */
 };
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
@@ -135,7 +149,8 @@ void ec__corridors(const ec__frame *fr, const ec__ray *ray, double t0,
 /* Smallest k with t_k >= t (t >= 0). */
 int32_t ec__first_k_at_or_after(const ec__frame *fr, double t);
 
-/* classify.c */
+/* classify.c. cells: 0 no cell bits, 1 transparency bits (cell_t) only,
+ * 2 also the neighbourhood bits (cell_n). */
 ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
                           int cells, int32_t n_workers, ec__class *c);
 void ec__class_free(const ec_ctx *ctx, ec__class *c);
@@ -143,6 +158,14 @@ void ec__class_free(const ec_ctx *ctx, ec__class *c);
 struct ec__pool;
 void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
                   struct ec__pool *pool);
+
+/* distance.c: the map and per-worker scratch for the pyramid's cell grid;
+ * build from the cell bits of a classification (cl->cell_t allocated). */
+ec_status ec__dist_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
+                         int32_t n_workers, ec__dist *d);
+void ec__dist_free(const ec_ctx *ctx, ec__dist *d);
+void ec__dist_build(const ec_pyramid *pyr, const ec__class *cl, ec__dist *d,
+                    struct ec__pool *pool);
 
 /* sched.c */
 typedef struct ec__pool ec__pool;

@@ -5,7 +5,7 @@
  * between the coarse progressive rays, transfer functions with empty
  * ranges, sharp steps and narrow bands, cameras inside, outside, far away
  * and exactly on faces, all settings) every lossless method (block, ideal,
- * progressive) must give the brute-force RGBA and depth images bit for bit,
+ * progressive, distance) must give the brute-force RGBA and depth images bit for bit,
  * and every method must have S <= Z wherever Z is finite. The published
  * rule (progressive_paper) may differ: its differing pixels are counted
  * and printed, not asserted.
@@ -820,9 +820,11 @@ typedef struct totals {
     int32_t cases, failed, renders;
     uint64_t paper_px, paper_diff, paper_cases, pixels;
     uint64_t nonempty_px;
+    uint64_t dist_samples, dist_skipped; /* distance: evaluated, jumped */
 } totals;
 
-static const int32_t methods_cmp[3] = {EC_BLOCK, EC_IDEAL, EC_PROGRESSIVE};
+#define N_CMP 4
+static const int32_t methods_cmp[N_CMP] = {EC_BLOCK, EC_IDEAL, EC_PROGRESSIVE, EC_DISTANCE};
 
 static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
                        const ec_settings *st0, totals *tot, const char *what,
@@ -883,8 +885,8 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
             break;
         }
     }
-    for (mi = 0; mi < 4; mi++) {
-        int32_t m = mi < 3 ? methods_cmp[mi] : EC_PROGRESSIVE_PAPER;
+    for (mi = 0; mi <= N_CMP; mi++) {
+        int32_t m = mi < N_CMP ? methods_cmp[mi] : EC_PROGRESSIVE_PAPER;
         st.method = m;
         memset(&fs, 0, sizeof fs);
         fs.struct_size = sizeof fs;
@@ -897,6 +899,10 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
             continue;
         }
         tot->renders++;
+        if (m == EC_DISTANCE) {
+            tot->dist_samples += fs.samples;
+            tot->dist_skipped += fs.skipped;
+        }
         /* a lossless method ends every ray where brute force does: the
          * samples it took and skipped add up to brute force's */
         if (m != EC_PROGRESSIVE_PAPER &&
@@ -972,11 +978,12 @@ static ec_status open_renderer(ec_ctx *ctx, const lcase *c, const ec_pyramid *py
 static int run_variants(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr, const ec_tf *tf,
                         const float *ref_rgba, const float *ref_z)
 {
-    static const uint32_t outs[3] = {EC_OUT_RGBA, EC_OUT_RGBA | EC_OUT_DEPTH,
-                                     EC_OUT_RGBA | EC_OUT_SKIP};
+    static const uint32_t outs[N_CMP] = {EC_OUT_RGBA, EC_OUT_RGBA | EC_OUT_DEPTH,
+                                         EC_OUT_RGBA | EC_OUT_SKIP,
+                                         EC_OUT_RGBA | EC_OUT_DEPTH};
     size_t np = (size_t)c->w * c->h;
     int32_t mi, bad = 0;
-    for (mi = 0; mi < 3; mi++) {
+    for (mi = 0; mi < N_CMP; mi++) {
         int32_t m = methods_cmp[mi];
         uint32_t o = outs[mi];
         ec_render *R = NULL;
@@ -1169,7 +1176,7 @@ static void test_wide_fov(void **state)
                     assert_int_equal(ec_render_run(R, &cam, &st, NULL, NULL, NULL), EC_OK);
                     memcpy(ref, ec_render_output(R, EC_OUT_RGBA), (size_t)ws[wi] * 16);
                     memcpy(refz, ec_render_output(R, EC_OUT_DEPTH), (size_t)ws[wi] * 4);
-                    for (m = EC_BLOCK; m <= EC_PROGRESSIVE; m++) {
+                    for (m = EC_BLOCK; m < EC_N_METHODS; m++) {
                         const float *Z;
                         if (m == EC_PROGRESSIVE_PAPER) continue;
                         st.method = m;
@@ -1235,9 +1242,15 @@ static void test_random_cases(void **state)
                   (int)tot.cases, (int)tot.renders, (unsigned long long)tot.pixels,
                   (unsigned long long)tot.nonempty_px, (unsigned long long)tot.paper_diff,
                   (unsigned long long)tot.paper_px, (unsigned long long)tot.paper_cases);
+    print_message("lossless: distance evaluated %llu samples and jumped over %llu\n",
+                  (unsigned long long)tot.dist_samples, (unsigned long long)tot.dist_skipped);
     if (tot.failed) fail_msg("%d of %d cases failed", (int)tot.failed, (int)tot.cases);
-    /* the generator must produce meaningful scenes */
-    if (only < 0 && n >= 100) assert_true(tot.nonempty_px > tot.pixels / 10);
+    /* the generator must produce meaningful scenes, and the distance map
+     * must find empty space in them */
+    if (only < 0 && n >= 100) {
+        assert_true(tot.nonempty_px > tot.pixels / 10);
+        assert_true(tot.dist_skipped > tot.dist_samples / 10);
+    }
 }
 
 /* ------------------------------------------------------------ real CT */
@@ -1351,7 +1364,7 @@ static void test_real_ct(void **state)
     for (p = 0; p < (size_t)W * H; p++) hit += isfinite(ref_z[p]) ? 1 : 0;
     /* inside the trachea: the wall is seen in most directions */
     if (hit < W * H / 4) fail_msg("only %d of %d pixels hit the airway wall", (int)hit, (int)(W * H));
-    for (m = EC_BLOCK; m <= EC_PROGRESSIVE; m++) {
+    for (m = EC_BLOCK; m < EC_N_METHODS; m++) {
         const float *rgba, *Z, *S;
         st.method = m;
         rc = ec_render_run(R, &cam, &st, NULL, NULL, NULL);
