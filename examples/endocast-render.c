@@ -13,7 +13,9 @@
  * tests/cli_test.sh, benchmarks): options are only ever added. Exit status:
  * 0 success, 1 run-time failure (files, library errors), 2 usage errors.
  * Timings are the library's ec_frame_stats.ms: render time only, without
- * loading, pyramid build, file output or EC_IDEAL's pre-pass.
+ * loading, pyramid build, file output, EC_IDEAL's pre-pass, or the one-time
+ * classification and distance map after a TF change (reported separately:
+ * their sum over all runs in --stats, the distance map on the summary line).
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -92,7 +94,7 @@ static void print_usage(FILE *fp)
 "Rendering\n"
 "  --size WxH          image size (default 256x256)\n"
 "  --method M          brute | block | ideal | progressive |\n"
-"                      progressive_paper (default progressive)\n"
+"                      progressive_paper | distance (default progressive)\n"
 "  --ns N              initial progressive interval, power of two 1..1024\n"
 "                      (default 4)\n"
 "  --step MM           sample spacing dt (default 0: half the smallest\n"
@@ -662,12 +664,28 @@ static int write_exr(const char *name, const float *rgba, const float *z,
     return 0;
 }
 
+/* One-time costs summed over every run of the renderer (they fall on the
+ * first run after the TF is set, whichever run that is). */
+typedef struct onetime {
+    double classify_ms;       /* block/cell classification */
+    double distance_ms;       /* distance map builds */
+    uint64_t distance_bytes;  /* memory of the distance map, 0 none */
+} onetime;
+
+static void note_onetime(onetime *ot, const ec_frame_stats *s)
+{
+    ot->classify_ms += s->classify_ms;
+    ot->distance_ms += s->distance_ms;
+    if (s->distance_bytes) ot->distance_bytes = s->distance_bytes;
+}
+
 /* Writes the statistics to fp (opened before rendering, so that a bad name
  * fails before a long run) and closes it. */
 static int write_stats(FILE *fp, const char *name, const options *o,
                        const frame_result *fr, int32_t n_frames,
                        int32_t path_count, double load_ms, double pyramid_ms,
-                       double median_ms, double median_cmp_ms)
+                       const onetime *ot, double median_ms,
+                       double median_cmp_ms)
 {
     int32_t f, l;
     uint64_t tot_samples = 0, tot_skipped = 0, tot_rays = 0;
@@ -684,11 +702,14 @@ static int write_stats(FILE *fp, const char *name, const options *o,
             "  \"step\": %.6g,\n  \"ert\": %.9g,\n  \"shade\": %s,\n"
             "  \"leaf\": %" PRId32 ",\n  \"threads\": %" PRId32 ",\n"
             "  \"repeat\": %" PRId32 ",\n  \"path_cameras\": %" PRId32 ",\n"
-            "  \"load_ms\": %.3f,\n  \"pyramid_ms\": %.3f,\n",
+            "  \"load_ms\": %.3f,\n  \"pyramid_ms\": %.3f,\n"
+            "  \"classify_ms\": %.3f,\n  \"distance_ms\": %.3f,\n"
+            "  \"distance_bytes\": %" PRIu64 ",\n",
             o->width, o->height, (double)o->fov, o->ns, (double)o->step,
             (double)o->ert, o->shade ? "true" : "false", o->leaf, o->threads,
             o->repeat, path_count, finite_or_zero(load_ms),
-            finite_or_zero(pyramid_ms));
+            finite_or_zero(pyramid_ms), finite_or_zero(ot->classify_ms),
+            finite_or_zero(ot->distance_ms), ot->distance_bytes);
     fputs("  \"frames\": [", fp);
     for (f = 0; f < n_frames; f++) {
         const frame_result *r = &fr[f];
@@ -767,6 +788,7 @@ typedef struct app {
     float *planes;        /* EXR channel planes, 4 * W*H */
     float *keep_rgba, *keep_z;  /* primary method's output for --compare */
     FILE *stats_fp;
+    onetime ot;
 } app;
 
 static void app_free(app *a)
@@ -1035,6 +1057,7 @@ static int run(app *a)
                 return EXIT_RUNTIME;
             }
             if (st != EC_OK) return render_fail(a, what, st);
+            note_onetime(&a->ot, &tmp_st);
         }
 
         for (k = 0; k < o->repeat; k++) {
@@ -1042,6 +1065,7 @@ static int run(app *a)
             a->runs[k].struct_size = sizeof a->runs[k];
             st = ec_render_run(a->r, &cam, &set, NULL, NULL, &a->runs[k]);
             if (st != EC_OK) return render_fail(a, what, st);
+            note_onetime(&a->ot, &a->runs[k]);
         }
         fr->st = a->runs[median_run(a->runs, o->repeat)];
 
@@ -1100,6 +1124,7 @@ static int run(app *a)
                              ec_method_name(o->compare));
                     return render_fail(a, w2, st);
                 }
+                note_onetime(&a->ot, &a->runs[k]);
             }
             m = median_run(a->runs, o->repeat);
             fr->has_compare = 1;
@@ -1147,7 +1172,7 @@ static int run(app *a)
         FILE *fp = a->stats_fp;
         a->stats_fp = NULL;
         rc = write_stats(fp, o->stats, o, a->fr, n_frames, a->n_cams, load_ms,
-                         pyramid_ms, med, med_cmp);
+                         pyramid_ms, &a->ot, med, med_cmp);
         if (rc) return rc;
     }
 
@@ -1171,6 +1196,10 @@ static int run(app *a)
             printf(" (untimed pre-pass %.1f ms/frame)",
                    median(a->tmp, n_frames, a->tmp2));
         }
+        if (o->method == EC_DISTANCE ||
+            (o->have_compare && o->compare == EC_DISTANCE))
+            printf(", distance map %.1f ms %.1f MiB", a->ot.distance_ms,
+                   (double)a->ot.distance_bytes / 1048576.0);
         if (o->have_compare) {
             if (identical == n_frames)
                 printf(", images identical: yes");

@@ -26,43 +26,52 @@
  */
 #include "render_internal.h"
 
-/* One-sided envelope along a line of n values f[i * st]:
+/* One-sided envelope of the n values f[0..n-1]:
  *     e(i) = min over j <= i of max(i - j, f(j)),
- * written to out[i * st], or min-combined into it when combine is set.
+ * written to out[i] (dir = 1), or min-combined into out[n - 1 - i]
+ * (dir = -1, f then holds the line reversed).
  *
  * A candidate j is dominated for every later i by a later candidate j2 with
- * f(j2) <= f(j) (nearer and not higher), so the stack sp[b..tp] holds
- * positions with strictly increasing f. Over it, max(i - j, f(j)) is
- * strictly decreasing (the distance term, while it dominates) and then
- * strictly increasing (the f term), so the minimum is found by advancing
- * b while the next candidate is no worse. A candidate left behind stays no
- * better: its value is its distance i - j, which grows by 1 per step while
- * its successor's grows by at most 1 (and a successor popped later is
- * replaced by one that dominates it). Each position is pushed once and
- * passed by b or popped at most once: O(n). */
-static void envelope(const int32_t *f, ptrdiff_t st, int32_t n, int32_t *out,
-                     int combine, int32_t *sp)
+ * f(j2) <= f(j) (nearer and not higher), so the stack (sp positions, sf
+ * values, from b to tp) holds positions with strictly increasing f. Over
+ * it, max(i - j, f(j)) is strictly decreasing (the distance term, while it
+ * dominates) and then strictly increasing (the f term), so the minimum is
+ * found by advancing b while the next candidate is no worse. A candidate
+ * left behind stays no better: its value is its distance i - j, which grows
+ * by 1 per step while its successor's grows by at most 1 (and a successor
+ * popped later is replaced by one that dominates it). Each position is
+ * pushed once and passed by b or popped at most once: O(n). */
+static void envelope(const int32_t *f, int32_t n, int32_t *out, int dir,
+                     int32_t *sp, int32_t *sf)
 {
     int32_t b = 0, tp = -1, i;
-#define ENV_VAL(q) (i - sp[q] > f[sp[q] * st] ? i - sp[q] : f[sp[q] * st])
     for (i = 0; i < n; i++) {
-        int32_t v = f[i * st], e;
-        while (tp >= b && f[sp[tp] * st] >= v) tp--;
-        sp[++tp] = i;
-        while (b < tp && ENV_VAL(b + 1) <= ENV_VAL(b)) b++;
-        e = ENV_VAL(b);
-        if (!combine || e < out[i * st]) out[i * st] = e;
+        int32_t v = f[i], e, e1;
+        while (tp >= b && sf[tp] >= v) tp--;
+        ++tp;
+        sp[tp] = i;
+        sf[tp] = v;
+        e = i - sp[b] > sf[b] ? i - sp[b] : sf[b];
+        while (b < tp) {
+            e1 = i - sp[b + 1] > sf[b + 1] ? i - sp[b + 1] : sf[b + 1];
+            if (e1 > e) break;
+            e = e1;
+            b++;
+        }
+        if (dir > 0) out[i] = e;
+        else if (e < out[n - 1 - i]) out[n - 1 - i] = e;
     }
-#undef ENV_VAL
 }
 
 /* h(i) = min over j of max(|i - j|, f(j)) for the n values in line, into
- * out (both dense); sp holds n ints. */
+ * out; sc holds 3 n ints. */
 static void envelope2(const int32_t *line, int32_t n, int32_t *out,
-                      int32_t *sp)
+                      int32_t *sc)
 {
-    envelope(line, 1, n, out, 0, sp);
-    envelope(line + (n - 1), -1, n, out + (n - 1), 1, sp);
+    int32_t *rev = sc, *sp = sc + n, *sf = sc + 2 * n, i;
+    envelope(line, n, out, 1, sp, sf);
+    for (i = 0; i < n; i++) rev[i] = line[n - 1 - i];
+    envelope(rev, n, out, -1, sp, sf);
 }
 
 ec_status ec__dist_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
@@ -79,8 +88,9 @@ ec_status ec__dist_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
         if (pyr->nc[a] > mx) mx = pyr->nc[a];
     }
     d->line = (size_t)mx;
-    /* per worker: the line, the result and the envelope's stack */
-    if (!ec__mul_ok(3 * d->line, (size_t)n_workers, &per) ||
+    /* per worker: the line, the result, and the envelope's reversed line
+     * and stack */
+    if (!ec__mul_ok(5 * d->line, (size_t)n_workers, &per) ||
         !ec__mul_ok(per, sizeof(int32_t), &scr))
         return EC_ENOMEM;
     d->d = (uint8_t *)ec__calloc(ctx, cells, 1);
@@ -116,8 +126,8 @@ static void dist_xy(void *arg, int32_t worker, int32_t z)
     ec__dist *d = jb->d;
     const int32_t B = jb->pyr->leaf, *nb = jb->pyr->nb[0];
     const int32_t nx = d->nc[0], ny = d->nc[1];
-    int32_t *line = d->scratch + (size_t)worker * 3 * d->line;
-    int32_t *out = line + d->line, *sp = out + d->line;
+    int32_t *line = d->scratch + (size_t)worker * 5 * d->line;
+    int32_t *out = line + d->line, *sc = out + d->line;
     uint8_t *slice = d->d + (size_t)z * (size_t)nx * (size_t)ny;
     const int32_t bz = cl->cdiv[2][z + 1], lz = cl->cmod[2][z + 1];
     int32_t x, y;
@@ -139,14 +149,24 @@ static void dist_xy(void *arg, int32_t worker, int32_t z)
                               ? EC__DIST_MAX : 0;
             }
         }
-        envelope2(line, nx, out, sp);
-        for (x = 0; x < nx; x++)
-            row[x] = (uint8_t)out[x]; /* e(i) <= f(i) <= EC__DIST_MAX */
+        {
+            /* g1: distance to the nearest 0 of the row, two sweeps */
+            int32_t e = EC__DIST_MAX;
+            for (x = 0; x < nx; x++) {
+                e = line[x] == 0 ? 0 : e < EC__DIST_MAX ? e + 1 : e;
+                out[x] = e;
+            }
+            e = EC__DIST_MAX;
+            for (x = nx - 1; x >= 0; x--) {
+                e = line[x] == 0 ? 0 : e < EC__DIST_MAX ? e + 1 : e;
+                row[x] = (uint8_t)(e < out[x] ? e : out[x]);
+            }
+        }
     }
     for (x = 0; x < nx; x++) {
         for (y = 0; y < ny; y++) line[y] = slice[x + (size_t)nx * (size_t)y];
-        envelope2(line, ny, out, sp);
-        for (y = 0; y < ny; y++)
+        envelope2(line, ny, out, sc);
+        for (y = 0; y < ny; y++) /* e(i) <= f(i) <= EC__DIST_MAX */
             slice[x + (size_t)nx * (size_t)y] = (uint8_t)out[y];
     }
 }
@@ -158,14 +178,14 @@ static void dist_z(void *arg, int32_t worker, int32_t y)
     ec__dist *d = jb->d;
     const int32_t nx = d->nc[0], nz = d->nc[2];
     const size_t sz = (size_t)nx * (size_t)d->nc[1];
-    int32_t *line = d->scratch + (size_t)worker * 3 * d->line;
-    int32_t *out = line + d->line, *sp = out + d->line;
+    int32_t *line = d->scratch + (size_t)worker * 5 * d->line;
+    int32_t *out = line + d->line, *sc = out + d->line;
     uint8_t *p0 = d->d + (size_t)y * (size_t)nx;
     int32_t x, z;
     for (x = 0; x < nx; x++) {
         uint8_t *p = p0 + x;
         for (z = 0; z < nz; z++) line[z] = p[(size_t)z * sz];
-        envelope2(line, nz, out, sp);
+        envelope2(line, nz, out, sc);
         for (z = 0; z < nz; z++)
             p[(size_t)z * sz] = (uint8_t)out[z];
     }

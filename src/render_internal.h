@@ -63,7 +63,7 @@ typedef struct ec__dist {
                               cells to the nearest non-transparent cell,
                               saturated at EC__DIST_MAX; 0: not transparent */
     int32_t nc[3];         /* cells per axis */
-    int32_t *scratch;      /* per worker: 3 lines of `line` ints */
+    int32_t *scratch;      /* per worker: 5 lines of `line` ints */
     size_t line;           /* longest grid line, cells */
     size_t bytes;          /* memory held (map and scratch) */
 } ec__dist;

@@ -182,13 +182,15 @@ static void test_status_str(void **state)
 
 static void test_method_names(void **state)
 {
-    static const char *const names[5] = {"brute", "block", "ideal", "progressive_paper",
-                                         "progressive"};
+    static const char *const names[6] = {"brute", "block", "ideal", "progressive_paper",
+                                         "progressive", "distance"};
     int32_t m, got;
     (void)state;
     assert_int_equal(EC_BRUTE, 0);
     assert_int_equal(EC_PROGRESSIVE, 4);
-    for (m = EC_BRUTE; m <= EC_PROGRESSIVE; m++) {
+    assert_int_equal(EC_DISTANCE, 5);
+    assert_int_equal(EC_N_METHODS, 6);
+    for (m = EC_BRUTE; m < EC_N_METHODS; m++) {
         assert_non_null(ec_method_name(m));
         assert_string_equal(ec_method_name(m), names[m]);
         got = -7;
@@ -196,12 +198,13 @@ static void test_method_names(void **state)
         assert_int_equal(got, m);
     }
     assert_null(ec_method_name(-1));
-    assert_null(ec_method_name(5));
+    assert_null(ec_method_name(EC_N_METHODS));
     assert_null(ec_method_name(INT32_MAX));
     assert_int_equal(ec_method_from_name("bogus", &got), EC_EINVAL);
     assert_int_equal(ec_method_from_name("", &got), EC_EINVAL);
     assert_int_equal(ec_method_from_name("brute ", &got), EC_EINVAL);
     assert_int_equal(ec_method_from_name("progressive_", &got), EC_EINVAL);
+    assert_int_equal(ec_method_from_name("distanc", &got), EC_EINVAL);
     assert_int_equal(ec_method_from_name(NULL, &got), EC_EINVAL);
     assert_int_equal(ec_method_from_name("brute", NULL), EC_EINVAL);
 }
@@ -681,6 +684,20 @@ static void test_render_create_errors(void **state)
     rd.struct_size = 0;
     EXPECT_CTX(f, ec_render_create(f->ctx, o.pyr, &rd, &r), EC_EINVAL);
     rd.struct_size = sizeof rd;
+    /* method bits: every one of the EC_N_METHODS, and no other */
+    rd.methods = 1u << EC_N_METHODS;
+    EXPECT_CTX(f, ec_render_create(f->ctx, o.pyr, &rd, &r), EC_EINVAL);
+    rd.methods = 0x80000000u | EC_METHOD_BIT(EC_BRUTE);
+    EXPECT_CTX(f, ec_render_create(f->ctx, o.pyr, &rd, &r), EC_EINVAL);
+    rd.methods = EC_METHOD_BIT(EC_DISTANCE);
+    assert_int_equal(ec_render_create(f->ctx, o.pyr, &rd, &r), EC_OK);
+    ec_render_destroy(r);
+    r = NULL;
+    rd.methods = (1u << EC_N_METHODS) - 1u;
+    assert_int_equal(ec_render_create(f->ctx, o.pyr, &rd, &r), EC_OK);
+    ec_render_destroy(r);
+    r = NULL;
+    rd.methods = 0;
     assert_int_equal(ec_render_create(f->ctx, o.pyr, &rd, &r), EC_OK);
     /* outputs 0 means RGBA only */
     assert_non_null(ec_render_output(r, EC_OUT_RGBA));
@@ -804,7 +821,7 @@ static void test_render_run_errors(void **state)
         st.ert_eps = NAN;
         EXPECT_RUN2(&cam, &st);
         ec_settings_init(&st);
-        st.method = 5;
+        st.method = EC_N_METHODS;
         EXPECT_RUN(&cam, &st, EC_EINVAL);
         st.method = -1;
         EXPECT_RUN(&cam, &st, EC_EINVAL);
@@ -850,7 +867,100 @@ static void test_render_method_mask(void **state)
     st.method = EC_PROGRESSIVE_PAPER;
     rc = ec_render_run(o.r, &cam, &st, NULL, NULL, NULL);
     assert_true(rc == EC_EINVAL || rc == EC_EBADSTATE);
+    st.method = EC_DISTANCE;
+    rc = ec_render_run(o.r, &cam, &st, NULL, NULL, NULL);
+    assert_true(rc == EC_EINVAL || rc == EC_EBADSTATE);
     free_objs(&o);
+    /* distance alone */
+    make_objs(f, &o, 0, EC_METHOD_BIT(EC_DISTANCE));
+    assert_int_equal(ec_render_set_tf(o.r, o.tf), EC_OK);
+    st.method = EC_DISTANCE;
+    assert_int_equal(ec_render_run(o.r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    st.method = EC_BRUTE;
+    assert_int_equal(ec_render_run(o.r, &cam, &st, NULL, NULL, NULL), EC_EINVAL);
+    free_objs(&o);
+}
+
+static void run_stats(objs *o, int32_t method, float step, ec_frame_stats *fs)
+{
+    ec_camera cam;
+    ec_settings st;
+    good_cam(&cam);
+    ec_settings_init(&st);
+    st.method = method;
+    st.step = step;
+    memset(fs, 0, sizeof *fs);
+    fs->struct_size = sizeof *fs;
+    assert_int_equal(ec_render_run(o->r, &cam, &st, NULL, NULL, fs), EC_OK);
+}
+
+/* classify_ms and distance_ms are > 0 exactly in the frame that redid the
+ * classification or rebuilt the map; distance_bytes is the map's memory
+ * whenever the renderer holds one. */
+static void test_onetime_stats(void **state)
+{
+    static const float nodes_b[] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f,
+                                    200.0f, 0.0f, 0.0f, 0.0f, 0.0f,
+                                    255.0f, 1.0f, 1.0f, 1.0f, 1.0f};
+    fx *f = *state;
+    objs o;
+    ec_tf *tf_b = NULL;
+    ec_frame_stats fs;
+    const uint64_t ncells = 5 * 4 * 3;
+    uint64_t bytes;
+    make_objs(f, &o, 0, 0);
+    assert_int_equal(ec_tf_create_from_nodes(f->ctx, nodes_b, 3, 64, 0.0f, &tf_b), EC_OK);
+    assert_int_equal(ec_render_set_tf(o.r, o.tf), EC_OK);
+    /* the first frame classifies; the map waits for a distance frame */
+    run_stats(&o, EC_BRUTE, 0.0f, &fs);
+    assert_true(fs.classify_ms > 0.0);
+    assert_true(fs.distance_ms == 0.0);
+    bytes = fs.distance_bytes;
+    assert_true(bytes >= ncells);
+    run_stats(&o, EC_BLOCK, 0.0f, &fs);
+    assert_true(fs.classify_ms == 0.0);
+    assert_true(fs.distance_ms == 0.0);
+    run_stats(&o, EC_DISTANCE, 0.0f, &fs);
+    assert_true(fs.classify_ms == 0.0);
+    assert_true(fs.distance_ms > 0.0);
+    assert_true(fs.distance_bytes == bytes);
+    run_stats(&o, EC_DISTANCE, 0.0f, &fs);
+    assert_true(fs.classify_ms == 0.0);
+    assert_true(fs.distance_ms == 0.0);
+    /* a new step that keeps the zero entries zero: nothing redone */
+    run_stats(&o, EC_DISTANCE, 0.37f, &fs);
+    assert_true(fs.classify_ms == 0.0);
+    assert_true(fs.distance_ms == 0.0);
+    /* a new TF: both at the next distance frame */
+    assert_int_equal(ec_render_set_tf(o.r, tf_b), EC_OK);
+    run_stats(&o, EC_DISTANCE, 0.0f, &fs);
+    assert_true(fs.classify_ms > 0.0);
+    assert_true(fs.distance_ms > 0.0);
+    assert_true(fs.distance_bytes == bytes);
+    run_stats(&o, EC_PROGRESSIVE, 0.0f, &fs);
+    assert_true(fs.classify_ms == 0.0);
+    assert_true(fs.distance_ms == 0.0);
+    /* the same TF again is a new TF */
+    assert_int_equal(ec_render_set_tf(o.r, tf_b), EC_OK);
+    run_stats(&o, EC_PROGRESSIVE, 0.0f, &fs);
+    assert_true(fs.classify_ms > 0.0);
+    assert_true(fs.distance_ms == 0.0);
+    run_stats(&o, EC_DISTANCE, 0.0f, &fs);
+    assert_true(fs.classify_ms == 0.0);
+    assert_true(fs.distance_ms > 0.0);
+    free_objs(&o);
+    /* no distance in the mask: no map */
+    make_objs(f, &o, 0, EC_METHOD_BIT(EC_BRUTE) | EC_METHOD_BIT(EC_PROGRESSIVE));
+    assert_int_equal(ec_render_set_tf(o.r, o.tf), EC_OK);
+    run_stats(&o, EC_PROGRESSIVE, 0.0f, &fs);
+    assert_true(fs.classify_ms > 0.0);
+    assert_true(fs.distance_ms == 0.0);
+    assert_true(fs.distance_bytes == 0);
+    run_stats(&o, EC_BRUTE, 0.0f, &fs);
+    assert_true(fs.classify_ms == 0.0);
+    assert_true(fs.distance_bytes == 0);
+    free_objs(&o);
+    ec_tf_destroy(tf_b);
 }
 
 /* Option structs: fields past struct_size are defaulted, not read. */
@@ -1104,7 +1214,7 @@ static void test_run_allocates_nothing(void **state)
     for (rep = 0; rep < 2; rep++) {
         assert_int_equal(ec_render_set_tf(r, rep ? tf2 : tf), EC_OK);
         before = t->calls;
-        for (m = EC_BRUTE; m <= EC_PROGRESSIVE; m++) {
+        for (m = EC_BRUTE; m < EC_N_METHODS; m++) {
             ec_camera cam;
             ec_settings st;
             ec_frame_stats fs;
@@ -1176,6 +1286,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_render_create_errors, setup, teardown),
         cmocka_unit_test_setup_teardown(test_render_run_errors, setup, teardown),
         cmocka_unit_test_setup_teardown(test_render_method_mask, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_onetime_stats, setup, teardown),
         cmocka_unit_test_setup_teardown(test_struct_size, setup, teardown),
         cmocka_unit_test(test_alloc_failures),
         cmocka_unit_test(test_run_allocates_nothing),

@@ -234,7 +234,7 @@ static void test_same_image_all_thread_counts(void **state)
     for (ci = 0; ci < 2; ci++) {
         ec_camera cam;
         if (ci == 0) cam_inside(&cam); else cam_outside(&cam);
-        for (m = EC_BRUTE; m <= EC_PROGRESSIVE; m++) {
+        for (m = EC_BRUTE; m < EC_N_METHODS; m++) {
             ec_settings st;
             ec_frame_stats fs0;
             ec_settings_init(&st);
@@ -507,7 +507,7 @@ static void test_denormals(void **state)
         assert_int_equal(ec_render_create(fx->ctx, pyr, &rd, &rs[ti]), EC_OK);
         assert_int_equal(ec_render_set_tf(rs[ti], tf), EC_OK);
     }
-    for (m = EC_BRUTE; m <= EC_PROGRESSIVE; m++) {
+    for (m = EC_BRUTE; m < EC_N_METHODS; m++) {
         ec_camera cam = {{5.5f, 5.2f, -6.0f}, {0.05f, 0.02f, 1.0f}, {0, 1, 0}, 60.0f};
         ec_settings st;
         ec_settings_init(&st);
@@ -539,9 +539,9 @@ static void test_denormals(void **state)
 #if EC_THREADS
 typedef struct job {
     ec_render *r;
-    ec_camera cam[2];
-    int32_t method[2];
-    img out[2];
+    ec_camera cam[3];
+    int32_t method[3];
+    img out[3];
     ec_status rc;
 } job;
 
@@ -551,7 +551,7 @@ static void *job_main(void *arg)
     int rep, k;
     j->rc = EC_OK;
     for (rep = 0; rep < 3; rep++)
-        for (k = 0; k < 2; k++) {
+        for (k = 0; k < 3; k++) {
             ec_settings st;
             ec_status rc;
             ec_settings_init(&st);
@@ -577,14 +577,16 @@ static void test_concurrent_renderers(void **state)
         jobs[i].r = mk_render(fx, i + 1);
         cam_inside(&jobs[i].cam[0]);
         cam_outside(&jobs[i].cam[1]);
+        cam_inside(&jobs[i].cam[2]);
         jobs[i].method[0] = i == 0 ? EC_PROGRESSIVE : EC_BLOCK;
         jobs[i].method[1] = i == 0 ? EC_IDEAL : EC_PROGRESSIVE;
+        jobs[i].method[2] = i == 0 ? EC_BLOCK : EC_DISTANCE;
     }
     for (i = 0; i < 2; i++) assert_int_equal(pthread_create(&th[i], NULL, job_main, &jobs[i]), 0);
     for (i = 0; i < 2; i++) assert_int_equal(pthread_join(th[i], NULL), 0);
     for (i = 0; i < 2; i++) {
         assert_int_equal(jobs[i].rc, EC_OK);
-        for (k = 0; k < 2; k++) {
+        for (k = 0; k < 3; k++) {
             /* sequential brute reference */
             ec_settings st;
             ec_settings_init(&st);
