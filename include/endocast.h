@@ -227,7 +227,10 @@ enum {
     EC_PROGRESSIVE_PAPER = 3,  /* Ra, Kim & Kwon 2005, eq. (1)-(5) */
     EC_PROGRESSIVE = 4,        /* progressive, provably lossless (default) */
     EC_DISTANCE = 5            /* empty-space skipping with a distance map of
-                                  the current TF (Wan et al. 1999) */
+                                  the current TF (Wan et al. 1999): one byte
+                                  a cell, allocated when the method is in
+                                  the renderer's mask, built at the first
+                                  distance frame after a TF change */
 };
 #define EC_N_METHODS 6
 
@@ -282,8 +285,10 @@ typedef struct ec_render_desc {
     int32_t height;      /* >= 1 */
     uint32_t outputs;    /* EC_OUT_* mask; 0 means EC_OUT_RGBA */
     uint32_t methods;    /* EC_METHOD_BIT mask of methods this renderer
-                            will run; 0 means all. Buffers a method needs
-                            are allocated only when it is in the mask. */
+                            will run, bits below EC_N_METHODS only; 0 means
+                            all. Buffers a method needs are allocated only
+                            when it is in the mask (EC_DISTANCE: one byte a
+                            cell). */
     int32_t n_threads;   /* 0 or 1: the calling thread only */
 } ec_render_desc;
 
@@ -301,7 +306,8 @@ typedef struct ec_camera {
 /* Per-frame settings. */
 typedef struct ec_settings {
     size_t struct_size;  /* sizeof(ec_settings) */
-    int32_t method;      /* EC_BRUTE .. EC_PROGRESSIVE; default progressive */
+    int32_t method;      /* EC_BRUTE .. EC_DISTANCE (below EC_N_METHODS);
+                            default progressive */
     int32_t ns;          /* initial interval, power of two 1..EC_NS_MAX;
                             default 4; ignored by non-progressive methods */
     float step;          /* dt (mm); 0: half the smallest spacing */
@@ -340,14 +346,23 @@ typedef struct ec_frame_stats {
     uint64_t rays, samples, skipped;
     double ms;            /* sum of the levels' ms: without the level
                              callbacks, ideal's pre-pass, and the one-time
-                             classification after a TF change */
+                             classification and distance map after a TF
+                             change */
     double prepass_ms;    /* EC_IDEAL's untimed brute pre-pass, else 0 */
     ec_level_stats levels[EC_MAX_LEVELS];
     int32_t isa;          /* EC_ISA_* the frame ran with (never AUTO) */
-    double classify_ms;   /* block/cell classification redone this frame
-                             after a TF or step change, else 0 */
-    double distance_ms;   /* distance map rebuilt this frame, else 0 */
-    uint64_t distance_bytes; /* memory held by the distance map, 0 none */
+    double classify_ms;   /* > 0 exactly when this frame redid the block/
+                             cell classification (first frame after
+                             ec_render_set_tf, or a step that changes which
+                             table entries are zero): its wall time, at
+                             least 1e-6 */
+    double distance_ms;   /* > 0 exactly when this frame rebuilt the
+                             distance map (the first EC_DISTANCE frame after
+                             a reclassification): its wall time, at least
+                             1e-6 */
+    uint64_t distance_bytes; /* memory held by the distance map (map and
+                             its build scratch), 0 when the renderer has
+                             none; reported by every frame */
 } ec_frame_stats;
 
 /* What the level callback sees. Buffers are the renderer's own, valid only
@@ -370,8 +385,8 @@ typedef struct ec_level_info {
 typedef int32_t (*ec_level_fn)(void *user, const ec_level_info *info);
 
 /* Creates a renderer for a pyramid (which must outlive it) and an image
- * size. Allocates every per-image buffer and classification bit array here,
- * and starts desc->n_threads - 1 worker threads that live until destroy. */
+ * size. Allocates every per-image buffer, classification bit array and
+ * the distance map (EC_DISTANCE in the mask) here, and starts desc->n_threads - 1 worker threads that live until destroy. */
 EC_API ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                                   const ec_render_desc *desc,
                                   ec_render **out);
@@ -380,7 +395,9 @@ EC_API void ec_render_destroy(ec_render *r);
 /* Sets the transfer function (copied: tf may be destroyed afterwards).
  * Allocates the table copy; the block and cell classification is redone
  * lazily at the next frame, in time linear in the number of blocks plus
- * the voxels of blocks that straddle the TF's zero set. */
+ * the voxels of blocks that straddle the TF's zero set, and the distance
+ * map (if allocated) at the next EC_DISTANCE frame, in time linear in the
+ * number of cells. */
 EC_API ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf);
 
 /* Renders one frame. settings may be NULL (defaults), fn may be NULL,
@@ -398,7 +415,8 @@ EC_API const float *ec_render_output(const ec_render *r, uint32_t which);
 EC_API const char *ec_render_last_error(const ec_render *r);
 
 /* Name of a method ("brute", "block", "ideal", "progressive_paper",
- * "progressive") or NULL; and the reverse (EC_EINVAL if unknown). */
+ * "progressive", "distance") or NULL; and the reverse (EC_EINVAL if
+ * unknown). */
 EC_API const char *ec_method_name(int32_t method);
 EC_API ec_status ec_method_from_name(const char *name, int32_t *method);
 

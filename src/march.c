@@ -382,9 +382,9 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
 /* Sample k lies in cell c with distance-map value D >= 1: every cell of
  * the cube of chessboard radius D - 1 around c is transparent (distance.c).
  * Jump past that cube, clipped to the cell grid (samples lie in the grid).
- * D = 1 gives the cell itself: its samples are empty too, and leaving it
- * by one verified jump costs about what evaluating its two or three
- * samples would, without their interpolation. */
+ * D = 1 gives the box of the cell itself: one verified jump instead of
+ * interpolating the two or three (empty) samples a ray has in a cell
+ * (docs/ALGORITHM.md section 6). */
 static int32_t jump_dist(const ec__frame *fr, const ec__ray *r, int32_t k,
                          const int32_t c[3], int32_t D)
 {

@@ -5,7 +5,8 @@
 # `sh tests/cli_test.sh BUILD_DIR`). Generates a small bronchus phantom in a
 # temporary directory and checks: PNG and EXR output, a 3-frame fly-through
 # with --stats (JSON shape), per-level images, that progressive and brute
-# force write identical images (cmp, and --compare), and that bad input
+# force write identical images (cmp, and --compare), that the distance
+# method runs and reports its map, and that bad input
 # gives a non-zero exit with a message on stderr instead of a crash.
 # Prints "cli: N passed, M failed" and exits non-zero if any test failed.
 
@@ -196,9 +197,10 @@ fi
 run "brute frame" "$R" $BASE $cam --method brute --out "$T/brute.png" &&
     run "block frame" "$R" $BASE $cam --method block --out "$T/block.png" &&
     run "ideal frame" "$R" $BASE $cam --method ideal --out "$T/ideal.png" &&
+    run "distance frame" "$R" $BASE $cam --method distance --out "$T/distance.png" &&
     run "ns 16 frame" "$R" $BASE $cam --ns 16 --out "$T/ns16.png" &&
     run "2 threads frame" "$R" $BASE $cam --threads 2 --out "$T/thr.png" && {
-    for m in brute block ideal ns16 thr; do
+    for m in brute block ideal distance ns16 thr; do
         if cmp -s "$T/a.png" "$T/$m.png"; then
             ok "progressive == $m (cmp)"
         else
@@ -213,6 +215,25 @@ if run "--compare brute" "$R" $BASE --path "$PATHF" --frames 2 \
         ok "--compare reports identical images"
     else
         bad "--compare summary: $(cat "$T/out")"
+    fi
+fi
+
+# distance: the CLI reports the one-time map build and the map's memory
+# shellcheck disable=SC2086
+if run "--method distance --compare brute" "$R" $BASE --path "$PATHF" --frames 2 \
+    --method distance --compare brute --stats "$T/d.json"; then
+    if grep -Eq '^endocast-render: 2 frames 48x40 distance: .*distance map [0-9.]+ ms [0-9.]+ MiB.*images identical: yes$' "$T/out"; then
+        ok "distance summary"
+    else
+        bad "distance summary: $(cat "$T/out")"
+    fi
+    if command -v python3 >/dev/null 2>&1; then
+        if python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+assert d["method"] == "distance"
+assert d["distance_ms"] > 0 and d["classify_ms"] > 0 and d["distance_bytes"] > 0
+assert d["totals"]["identical_frames"] == 2
+' "$T/d.json" 2>"$T/err"; then ok "distance stats JSON"; else bad "distance stats JSON"; fi
     fi
 fi
 
