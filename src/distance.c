@@ -47,6 +47,16 @@ static void envelope(const int32_t *f, int32_t n, int32_t *out, int dir,
     int32_t b = 0, tp = -1, i;
     for (i = 0; i < n; i++) {
         int32_t v = f[i], e, e1;
+        if (v == 0) {
+            /* dominates every earlier candidate: a fast path for the runs
+             * of non-transparent cells */
+            b = tp = 0;
+            sp[0] = i;
+            sf[0] = 0;
+            if (dir > 0) out[i] = 0;
+            else out[n - 1 - i] = 0;
+            continue;
+        }
         while (tp >= b && sf[tp] >= v) tp--;
         ++tp;
         sp[tp] = i;
