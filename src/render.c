@@ -466,7 +466,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             if (dv > L) L = dv;
         }
         if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
-        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_CELLS, &o);
+        ec__march(fr, &ray, k0, EC__M_BLOCKS, &o);
         break;
     }
     }
@@ -556,6 +556,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
                       "settings: isa %s not supported by this build or CPU",
                       ec_isa_name(st->isa));
     fr->isa = st->isa == EC_ISA_AUTO ? ec_isa_best() : st->isa;
+    fr->kern = ec__kern_select(fr->isa, v);
     if (st->interp != EC_INTERP_TRILINEAR)
         return R_FAIL(r, EC_EUNSUPPORTED, "settings: interp %d not supported",
                       (int)st->interp);
