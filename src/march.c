@@ -379,6 +379,24 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
     }
 }
 
+/* Sample k lies in cell c with distance-map value D >= 1: every cell of
+ * the cube of chessboard radius D - 1 around c is transparent (distance.c).
+ * Jump past that cube, clipped to the cell grid (samples lie in the grid).
+ * D = 1 gives the box of the cell itself: one verified jump instead of
+ * interpolating the two or three (empty) samples a ray has in a cell
+ * (docs/ALGORITHM.md section 7). */
+static int32_t jump_dist(const ec__frame *fr, const ec__ray *r, int32_t k,
+                         const int32_t c[3], int32_t D)
+{
+    int32_t b0[3], b1[3];
+    int a;
+    for (a = 0; a < 3; a++) {
+        b0[a] = c[a] - (D - 1) > 0 ? c[a] - (D - 1) : 0;
+        b1[a] = c[a] + (D - 1) < fr->nc[a] - 1 ? c[a] + (D - 1) : fr->nc[a] - 1;
+    }
+    return jump_box(fr, r, k, b0, b1);
+}
+
 /* ----------------------------------------------------- scalar kernels */
 
 EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
@@ -509,6 +527,20 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         float val[EC__BATCH], alpha[EC__BATCH], rgb[3 * EC__BATCH];
         int32_t lane[EC__BATCH], n, m, i, j;
         uint32_t mask;
+        if (flags & EC__M_DIST) {
+            /* distance map: jump from any transparent cell */
+            float t = ec__sample_t(fr, k);
+            int32_t c[3], D;
+            c[0] = ec__cell(coord(r, 0, t), fr->n[0]);
+            c[1] = ec__cell(coord(r, 1, t), fr->n[1]);
+            c[2] = ec__cell(coord(r, 2, t), fr->n[2]);
+            D = fr->dist[(size_t)c[0] + (size_t)fr->nc[0] *
+                         ((size_t)c[1] + (size_t)fr->nc[1] * (size_t)c[2])];
+            if (D) {
+                k = jump_dist(fr, r, k, c, D);
+                continue;
+            }
+        }
         if (skip) {
             const ec__class *cl = fr->cls;
             float t = ec__sample_t(fr, k);
