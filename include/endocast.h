@@ -276,6 +276,10 @@ enum {
 };
 
 #define EC_METHOD_BIT(m) (1u << (m))
+/* Every method, and the default mask (ec_render_desc.methods = 0): every
+ * method but EC_DISTANCE, whose map holds a byte a cell. */
+#define EC_METHODS_ALL ((1u << EC_N_METHODS) - 1u)
+#define EC_METHODS_DEFAULT (EC_METHODS_ALL & ~EC_METHOD_BIT(EC_DISTANCE))
 #define EC_MAX_LEVELS 16
 #define EC_NS_MAX 1024
 
@@ -286,9 +290,10 @@ typedef struct ec_render_desc {
     uint32_t outputs;    /* EC_OUT_* mask; 0 means EC_OUT_RGBA */
     uint32_t methods;    /* EC_METHOD_BIT mask of methods this renderer
                             will run, bits below EC_N_METHODS only; 0 means
-                            all. Buffers a method needs are allocated only
-                            when it is in the mask (EC_DISTANCE: one byte a
-                            cell). */
+                            EC_METHODS_DEFAULT (all but EC_DISTANCE).
+                            Buffers a method needs are allocated only when
+                            it is in the mask (EC_DISTANCE: one byte a
+                            cell, so it is opt-in). */
     int32_t n_threads;   /* 0 or 1: the calling thread only */
 } ec_render_desc;
 

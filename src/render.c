@@ -108,7 +108,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     size_t npix, n;
     ec_status st;
     int need_aux, need_cells, need_dist;
-    const uint32_t all_methods = (1u << EC_N_METHODS) - 1u;
+    const uint32_t all_methods = EC_METHODS_ALL;
     if (out) *out = NULL;
     if (!ctx) return EC_EINVAL;
     if (!pyr || !desc || !out)
@@ -126,7 +126,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (d.outputs & ~(uint32_t)(EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP))
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown output bits 0x%x",
                            (unsigned)d.outputs);
-    if (d.methods == 0) d.methods = all_methods;
+    if (d.methods == 0) d.methods = EC_METHODS_DEFAULT;
     if (d.methods & ~all_methods)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown method bits 0x%x",
                            (unsigned)d.methods);

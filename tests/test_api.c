@@ -705,6 +705,17 @@ static void test_render_create_errors(void **state)
     assert_null(ec_render_output(r, EC_OUT_SKIP));
     assert_null(ec_render_output(r, 0));
     assert_string_equal(ec_render_last_error(r), "");
+    {
+        /* the default mask leaves out the distance map */
+        ec_settings st;
+        ec_camera cam = {{1, 1, 1}, {0, 0, 1}, {0, 1, 0}, 60.0f};
+        ec_settings_init(&st);
+        st.method = EC_DISTANCE;
+        assert_int_equal(ec_render_set_tf(r, o.tf), EC_OK);
+        assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_EINVAL);
+        st.method = EC_PROGRESSIVE;
+        assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    }
     ec_render_destroy(r);
     free_objs(&o);
 }
@@ -908,7 +919,7 @@ static void test_onetime_stats(void **state)
     ec_frame_stats fs;
     const uint64_t ncells = 5 * 4 * 3;
     uint64_t bytes;
-    make_objs(f, &o, 0, 0);
+    make_objs(f, &o, 0, EC_METHODS_ALL);
     assert_int_equal(ec_tf_create_from_nodes(f->ctx, nodes_b, 3, 64, 0.0f, &tf_b), EC_OK);
     assert_int_equal(ec_render_set_tf(o.r, o.tf), EC_OK);
     /* the first frame classifies; the map waits for a distance frame */
@@ -972,7 +983,7 @@ static void test_struct_size(void **state)
     ec_settings st, small;
     float a[5 * 3 * 4], b[5 * 3 * 4];
     ec_frame_stats fs;
-    make_objs(f, &o, 0, 0);
+    make_objs(f, &o, 0, EC_METHODS_ALL);
     assert_int_equal(ec_render_set_tf(o.r, o.tf), EC_OK);
     good_cam(&cam);
     ec_settings_init(&st);
@@ -1108,6 +1119,7 @@ static int run_sequence(talloc *t, long fail_at, long *calls_used)
     rd.width = 9;
     rd.height = 7;
     rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP;
+    rd.methods = EC_METHODS_ALL;
     rd.n_threads = 2;
     good_cam(&cam);
     ec_settings_init(&st);
@@ -1209,6 +1221,7 @@ static void test_run_allocates_nothing(void **state)
     rd.width = 13;
     rd.height = 11;
     rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP;
+    rd.methods = EC_METHODS_ALL;
     rd.n_threads = 2;
     assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
     for (rep = 0; rep < 2; rep++) {

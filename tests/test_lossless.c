@@ -1019,7 +1019,8 @@ static ec_status open_renderer2(ec_ctx *ctx, const lcase *c, const ec_pyramid *p
 static ec_status open_renderer(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr,
                                ec_render **R)
 {
-    return open_renderer2(ctx, c, pyr, EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP, 0, R);
+    return open_renderer2(ctx, c, pyr, EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP,
+                          EC_METHODS_ALL, R);
 }
 
 /* Renderers made for one method and fewer outputs give the same colour. */
@@ -1215,6 +1216,7 @@ static void test_wide_fov(void **state)
         rd.width = ws[wi];
         rd.height = 1;
         rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH;
+        rd.methods = EC_METHODS_ALL;
         assert_int_equal(ec_render_create(*state, pyr, &rd, &R), EC_OK);
         assert_int_equal(ec_render_set_tf(R, tf), EC_OK);
         for (fi = 0; fi < 4; fi++)
@@ -1396,6 +1398,7 @@ static void test_real_ct(void **state)
     rd.width = W;
     rd.height = H;
     rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP;
+    rd.methods = EC_METHODS_ALL;
     rd.n_threads = 2;
     assert_int_equal(ec_render_create(*state, pyr, &rd, &R), EC_OK);
     assert_int_equal(ec_render_set_tf(R, tf), EC_OK);

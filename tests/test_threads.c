@@ -97,6 +97,7 @@ static ec_render *mk_render(const fixture *fx, int32_t threads)
     rd.height = H;
     rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP;
     rd.n_threads = threads;
+    rd.methods = EC_METHODS_ALL;
     assert_int_equal(ec_render_create(fx->ctx, fx->pyr, &rd, &r), EC_OK);
     assert_int_equal(ec_render_set_tf(r, fx->tf), EC_OK);
     return r;
@@ -504,6 +505,7 @@ static void test_denormals(void **state)
         rd.height = H;
         rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP;
         rd.n_threads = thread_counts[ti];
+        rd.methods = EC_METHODS_ALL;
         assert_int_equal(ec_render_create(fx->ctx, pyr, &rd, &rs[ti]), EC_OK);
         assert_int_equal(ec_render_set_tf(rs[ti], tf), EC_OK);
     }
