@@ -3,7 +3,9 @@
 #   make check           build and run the cmocka test suite
 #   make sanitize        the test suite under ASan+UBSan, then TSan
 #   make demo            phantoms + progressive fly-through of the bronchus
-#   make bench           benchmarks
+#   make bench           benchmark suite (bench/run.sh): CSV, summary.md and
+#                        plots in bench/results; BENCH_QUICK=1 for a short run
+#   make bench-deps      install python3-matplotlib for the plots (root)
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 (default: detected),
@@ -87,11 +89,11 @@ TOOLS := $(O)/endocast-render $(O)/endocast-phantom
 TEST_SRC := $(wildcard tests/test_*.c)
 TESTS := $(TEST_SRC:tests/%.c=$(O)/tests/%)
 BENCH_SRC := $(wildcard bench/bench_*.c)
-BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
+BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
         gates nothreads headers fuzz \
-        demo bench deps install install-pc install-static install-shared \
+        demo bench bench-deps deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
 all: features lib examples
@@ -207,8 +209,19 @@ fuzz:
 	$(O)/fuzz/fuzz_nrrd -max_total_time=$(FUZZ_SECONDS) -max_len=4096 $(O)/fuzz/corpus
 
 bench: $(BENCHES) $(TOOLS)
-	sh bench/run.sh $(O)
+	CC="$(CC)" BENCH_CFLAGS="$(OPT) $(CFLAGS)" BENCH_QUICK="$(BENCH_QUICK)" \
+	    sh bench/run.sh $(O)
 
+bench-deps:
+	@if python3 -c "import matplotlib" >/dev/null 2>&1 || \
+	    /usr/bin/python3 -c "import matplotlib" >/dev/null 2>&1; then \
+	    echo "bench-deps: matplotlib present"; else \
+	    DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	        --no-install-recommends python3-matplotlib; fi
+
+# Any bench/NAME.c builds into $(O)/bench/NAME, linked with the static
+# library so that it can reach the internal ec__ functions.
 $(O)/bench/%: bench/%.c $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \

@@ -1,0 +1,422 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Sampling roofline: how many samples a second one core evaluates when it
+ * does nothing but the work every method shares per sample, the SPEC 1
+ * trilinear interpolation (ec__sample_ty) and the SPEC 2 table lookup
+ * (ec__tf_eval), with positions computed from the sample index as the
+ * march does (u = ue + k * ud). No skipping, shading or compositing: the
+ * methods' achieved samples a second (samples / frame time) divided by this
+ * rate says how much of a frame is spent on anything but sampling.
+ *
+ *   roofline --csv FILE --tf TF.txt [--msamples N] [--reps N]
+ *            [--volume NAME VOLUME.nrrd TF.txt]...
+ *
+ * Volumes: a 32^3 i16 one that fits in the L2 cache, a 512x512x141 i16 one
+ * (74 MB) that does not, both of reproducible pseudo-random values mapped
+ * through --tf, and each --volume (the benchmark scenes with their TFs).
+ * Rays: bundles of 16x16 neighbouring pixel rays (the angular pitch of a
+ * 256-pixel, 90 degree image) from a pseudo-random eye and direction inside
+ * the volume, sampled every half voxel up to the volume's boundary, until
+ * about --msamples million samples (default 8). They are run in bundle
+ * order ("coherent", as an image is cast) and in a shuffled ray order
+ * ("shuffled": neighbouring rays no longer share cache lines). The time is
+ * the best of --reps runs (default 5).
+ *
+ * Kernels sit in a table of batch functions (a batch of rays in, a checksum
+ * out), each tagged with the instruction set it needs; rows are written for
+ * the ones ec_isa_supported() accepts. Only the scalar kernel exists today:
+ * an SSE4.1 or AVX2 batch kernel (e.g. 4 or 8 rays a lane) is one more
+ * entry in `kernels`.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+#include "ec_io.h"
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+/* One ray in voxel coordinates: sample k at ue + k * ud, k < n. */
+typedef struct rf_ray {
+    float ue[3], ud[3];
+    int32_t n;
+} rf_ray;
+
+typedef double (*rf_batch_fn)(const ec_volume *v, const ec__tfmap *tf,
+                              const rf_ray *rays, size_t n_rays);
+
+typedef struct rf_kernel {
+    const char *name;
+    int32_t isa;           /* EC_ISA_* the kernel needs */
+    rf_batch_fn run;
+} rf_kernel;
+
+EC_INLINE double batch_ty(const ec_volume *v, int32_t type,
+                          const ec__tfmap *tf, const rf_ray *rays,
+                          size_t n_rays)
+{
+    double sum = 0.0;
+    size_t i;
+    for (i = 0; i < n_rays; i++) {
+        const rf_ray *r = &rays[i];
+        float acc = 0.0f;
+        int32_t k;
+        for (k = 0; k < r->n; k++) {
+            float t = (float)k, c4[4], val;
+            float ux = r->ue[0] + t * r->ud[0];
+            float uy = r->ue[1] + t * r->ud[1];
+            float uz = r->ue[2] + t * r->ud[2];
+            val = ec__sample_ty(v, type, ux, uy, uz);
+            ec__tf_eval(tf, val, c4);
+            acc += c4[3];
+        }
+        sum += acc;
+    }
+    return sum;
+}
+
+static double batch_scalar(const ec_volume *v, const ec__tfmap *tf,
+                           const rf_ray *rays, size_t n_rays)
+{
+    switch (v->type) {
+    case EC_U8: return batch_ty(v, EC_U8, tf, rays, n_rays);
+    case EC_U16: return batch_ty(v, EC_U16, tf, rays, n_rays);
+    case EC_I16: return batch_ty(v, EC_I16, tf, rays, n_rays);
+    default: return batch_ty(v, EC_F32, tf, rays, n_rays);
+    }
+}
+
+static const rf_kernel kernels[] = {
+    {"scalar", EC_ISA_SCALAR, batch_scalar},
+    /* {"sse41", EC_ISA_SSE41, batch_sse41}, {"avx2", EC_ISA_AVX2, batch_avx2} */
+};
+
+/* ------------------------------------------------------------ rays */
+
+static uint64_t rng_next(uint64_t *s)
+{
+    /* xorshift64*: fixed seed, same rays on every run */
+    uint64_t x = *s;
+    x ^= x >> 12;
+    x ^= x << 25;
+    x ^= x >> 27;
+    *s = x;
+    return x * 2685821657736338717ull;
+}
+
+static double rng_unit(uint64_t *s)
+{
+    return (double)(rng_next(s) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static void normalize3(double d[3])
+{
+    double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    d[0] /= l;
+    d[1] /= l;
+    d[2] /= l;
+}
+
+/* Distance from e (inside) along unit d to the boundary of [0, n-1]^3. */
+static double exit_dist(const double e[3], const double d[3], const int32_t n[3])
+{
+    double t = 1e30;
+    int a;
+    for (a = 0; a < 3; a++) {
+        double ta = 1e30;
+        if (d[a] > 1e-12) ta = ((double)(n[a] - 1) - e[a]) / d[a];
+        else if (d[a] < -1e-12) ta = -e[a] / d[a];
+        if (ta < t) t = ta;
+    }
+    return t;
+}
+
+#define TILE 16
+#define MAX_SAMPLES_A_RAY 256
+
+/* Bundles of TILE x TILE rays until about `target` samples. */
+static rf_ray *make_rays(const int32_t n[3], uint64_t target, size_t *n_rays,
+                         uint64_t *n_samples)
+{
+    const double pitch = 2.0 * tan(0.25 * 3.14159265358979) / 256.0;
+    uint64_t seed = 0x9e3779b97f4a7c15ull, total = 0;
+    size_t cap = 4096, nr = 0;
+    rf_ray *rays = malloc(cap * sizeof *rays);
+    if (!rays) return NULL;
+    while (total < target) {
+        double e[3], f[3], up[3] = {0.0, 0.0, 1.0}, r[3], u[3];
+        int a, x, y;
+        for (a = 0; a < 3; a++) e[a] = 0.5 + rng_unit(&seed) * (n[a] - 2);
+        for (a = 0; a < 3; a++) f[a] = rng_unit(&seed) * 2.0 - 1.0;
+        normalize3(f);
+        if (fabs(f[2]) > 0.9) up[0] = 1.0, up[2] = 0.0;
+        r[0] = f[1] * up[2] - f[2] * up[1];
+        r[1] = f[2] * up[0] - f[0] * up[2];
+        r[2] = f[0] * up[1] - f[1] * up[0];
+        normalize3(r);
+        u[0] = r[1] * f[2] - r[2] * f[1];
+        u[1] = r[2] * f[0] - r[0] * f[2];
+        u[2] = r[0] * f[1] - r[1] * f[0];
+        for (y = 0; y < TILE; y++)
+            for (x = 0; x < TILE; x++) {
+                double d[3], px = (x - TILE / 2 + 0.5) * pitch,
+                             py = (y - TILE / 2 + 0.5) * pitch, len;
+                rf_ray *ry;
+                for (a = 0; a < 3; a++) d[a] = f[a] + px * r[a] + py * u[a];
+                normalize3(d);
+                len = exit_dist(e, d, n);
+                if (nr == cap) {
+                    rf_ray *nw = realloc(rays, 2 * cap * sizeof *rays);
+                    if (!nw) {
+                        free(rays);
+                        return NULL;
+                    }
+                    rays = nw;
+                    cap *= 2;
+                }
+                ry = &rays[nr++];
+                for (a = 0; a < 3; a++) {
+                    ry->ue[a] = (float)e[a];
+                    ry->ud[a] = (float)(0.5 * d[a]);
+                }
+                /* samples k * 0.5 < len; one short of the boundary so
+                 * float rounding cannot step outside the domain */
+                ry->n = (int32_t)(len / 0.5);
+                if (ry->n > MAX_SAMPLES_A_RAY) ry->n = MAX_SAMPLES_A_RAY;
+                total += (uint64_t)ry->n;
+            }
+    }
+    *n_rays = nr;
+    *n_samples = total;
+    return rays;
+}
+
+static void shuffle(rf_ray *rays, size_t n)
+{
+    uint64_t seed = 0x2545f4914f6cdd1dull;
+    size_t i;
+    for (i = n; i > 1; i--) {
+        size_t j = (size_t)(rng_next(&seed) % i);
+        rf_ray t = rays[i - 1];
+        rays[i - 1] = rays[j];
+        rays[j] = t;
+    }
+}
+
+/* ------------------------------------------------------------ timing */
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+typedef struct rf_volume {
+    const char *name;
+    ec_volume *vol;
+    ec__tfmap tf;
+    float *table;
+} rf_volume;
+
+static int tfmap_of(ec_ctx *ctx, const ec_volume *vol, const float *nodes,
+                    int32_t n_nodes, rf_volume *rv)
+{
+    ec_tf *tf;
+    double lref, dt;
+    float s = vol->s[0];
+    if (vol->s[1] < s) s = vol->s[1];
+    if (vol->s[2] < s) s = vol->s[2];
+    if (ec_tf_create_from_nodes(ctx, nodes, n_nodes, 4096, 0.0f, &tf) != EC_OK)
+        return 1;
+    rv->table = malloc(sizeof(float) * 4 * (size_t)tf->m);
+    if (!rv->table) return 1;
+    /* the march's default step, half the smallest spacing, for the
+     * opacity correction; the kernel itself steps half a voxel */
+    lref = tf->l_ref > 0.0f ? tf->l_ref : s;
+    dt = 0.5 * s;
+    ec__tf_correct(tf->rgba, tf->m, dt, lref, rv->table);
+    rv->tf.table = rv->table;
+    rv->tf.m = tf->m;
+    rv->tf.lo = tf->lo;
+    rv->tf.scale = (float)((double)(tf->m - 1) / ((double)tf->hi - (double)tf->lo));
+    rv->tf.xmax = (float)(tf->m - 1);
+    ec_tf_destroy(tf);
+    return 0;
+}
+
+static int bench_volume(FILE *csv, const rf_volume *rv, uint64_t target,
+                        int reps)
+{
+    const ec_volume *v = rv->vol;
+    size_t nr, k;
+    uint64_t ns;
+    rf_ray *rays = make_rays(v->n, target, &nr, &ns);
+    static const char *const orders[2] = {"coherent", "shuffled"};
+    int o;
+    if (!rays) return 1;
+    for (o = 0; o < 2; o++) {
+        if (o == 1) shuffle(rays, nr);
+        for (k = 0; k < sizeof kernels / sizeof kernels[0]; k++) {
+            const rf_kernel *kn = &kernels[k];
+            double best = 1e30, sink = 0.0;
+            int rr;
+            if (!ec_isa_supported(kn->isa)) {
+                printf("%-10s %-6s %-9s skipped: isa %s not supported\n",
+                       rv->name, kn->name, orders[o], ec_isa_name(kn->isa));
+                continue;
+            }
+            sink = kn->run(v, &rv->tf, rays, nr); /* warm-up */
+            for (rr = 0; rr < reps; rr++) {
+                double t0 = now_s(), t;
+                sink += kn->run(v, &rv->tf, rays, nr);
+                t = now_s() - t0;
+                if (t < best) best = t;
+            }
+            fprintf(csv, "%s,%d,%d,%d,%.2f,%s,%s,%zu,%llu,%d,%.6f,%.2f,%.3f\n",
+                    rv->name, (int)v->n[0], (int)v->n[1], (int)v->n[2],
+                    (double)v->n[0] * v->n[1] * v->n[2] * (double)v->elem /
+                        1048576.0,
+                    kn->name, orders[o], nr, (unsigned long long)ns, reps, best,
+                    (double)ns / best * 1e-6, best * 1e9 / (double)ns);
+            printf("%-10s %-6s %-9s %8.2f Msamples/s  %6.2f ns/sample  "
+                   "(%llu samples, checksum %.6g)\n",
+                   rv->name, kn->name, orders[o], (double)ns / best * 1e-6,
+                   best * 1e9 / (double)ns, (unsigned long long)ns, sink);
+        }
+    }
+    free(rays);
+    return 0;
+}
+
+/* Reproducible pseudo-random i16 volume in -1100..299 HU. */
+static int16_t *synthetic(const int32_t n[3])
+{
+    size_t nv = (size_t)n[0] * n[1] * n[2], i;
+    int16_t *d = malloc(nv * sizeof *d);
+    uint64_t seed = 0x853c49e6748fea9bull;
+    if (!d) return NULL;
+    for (i = 0; i < nv; i++) d[i] = (int16_t)((int)(rng_next(&seed) % 1400u) - 1100);
+    return d;
+}
+
+int main(int argc, char **argv)
+{
+    const char *csv_path = NULL, *tf_path = NULL;
+    uint64_t target = 8000000;
+    int reps = 5, i, rc = 0;
+    ec_ctx *ctx;
+    FILE *csv;
+    char msg[256];
+    float *nodes;
+    int32_t n_nodes;
+    static const int32_t small[3] = {32, 32, 32}, big[3] = {512, 512, 141};
+    const int32_t *syn[2] = {small, big};
+    static const char *const syn_names[2] = {"cache32", "big512"};
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--volume") && i + 3 < argc) {
+            i += 3;
+        } else if (i + 1 < argc && !strcmp(argv[i], "--csv")) {
+            csv_path = argv[++i];
+        } else if (i + 1 < argc && !strcmp(argv[i], "--tf")) {
+            tf_path = argv[++i];
+        } else if (i + 1 < argc && !strcmp(argv[i], "--msamples")) {
+            target = (uint64_t)(atof(argv[++i]) * 1e6);
+        } else if (i + 1 < argc && !strcmp(argv[i], "--reps")) {
+            reps = atoi(argv[++i]);
+        } else {
+            fprintf(stderr, "usage: %s --csv FILE --tf TF [--msamples N] "
+                            "[--reps N] [--volume NAME VOLUME TF]...\n", argv[0]);
+            return 2;
+        }
+    }
+    if (!csv_path || !tf_path || reps < 1 || target < 1000) {
+        fprintf(stderr, "roofline: --csv and --tf are required, reps >= 1\n");
+        return 2;
+    }
+    if (ec_io_read_tf(tf_path, &nodes, &n_nodes, msg, sizeof msg) != EC_OK) {
+        fprintf(stderr, "roofline: %s\n", msg);
+        return 1;
+    }
+    if (ec_ctx_create(NULL, &ctx) != EC_OK) return 1;
+    csv = fopen(csv_path, "w");
+    if (!csv) {
+        fprintf(stderr, "roofline: cannot write %s\n", csv_path);
+        return 1;
+    }
+    fprintf(csv, "volume,nx,ny,nz,mbytes,kernel,order,rays,samples,reps,best_s,"
+                 "msamples_per_s,ns_per_sample\n");
+    printf("# sampling roofline: trilinear + TF lookup, 1 thread, best of %d, "
+           "about %.0f M samples a run\n", reps, (double)target * 1e-6);
+    for (i = 0; i < 2 && !rc; i++) {
+        ec_volume_desc vd;
+        rf_volume rv;
+        int16_t *data = synthetic(syn[i]);
+        memset(&rv, 0, sizeof rv);
+        rv.name = syn_names[i];
+        ec_volume_desc_init(&vd);
+        vd.nx = syn[i][0];
+        vd.ny = syn[i][1];
+        vd.nz = syn[i][2];
+        vd.type = EC_I16;
+        vd.spacing[0] = vd.spacing[1] = vd.spacing[2] = 1.0f;
+        vd.data = data;
+        vd.flags = EC_VOLUME_BORROW;
+        if (!data || ec_volume_create(ctx, &vd, &rv.vol) != EC_OK ||
+            tfmap_of(ctx, rv.vol, nodes, n_nodes, &rv)) {
+            fprintf(stderr, "roofline: %s\n", ec_ctx_last_error(ctx));
+            rc = 1;
+        } else {
+            rc = bench_volume(csv, &rv, target, reps);
+        }
+        ec_volume_destroy(rv.vol);
+        free(rv.table);
+        free(data);
+    }
+    for (i = 1; i < argc && !rc; i++) {
+        ec_io_volume iv;
+        ec_volume_desc vd;
+        rf_volume rv;
+        float *vn;
+        int32_t nvn;
+        if (strcmp(argv[i], "--volume") != 0) {
+            if (strcmp(argv[i], "--csv") == 0 || strcmp(argv[i], "--tf") == 0 ||
+                strcmp(argv[i], "--msamples") == 0 || strcmp(argv[i], "--reps") == 0)
+                i++;
+            continue;
+        }
+        memset(&rv, 0, sizeof rv);
+        rv.name = argv[i + 1];
+        if (ec_io_read_nrrd(argv[i + 2], &iv, msg, sizeof msg) != EC_OK ||
+            ec_io_read_tf(argv[i + 3], &vn, &nvn, msg, sizeof msg) != EC_OK) {
+            fprintf(stderr, "roofline: %s\n", msg);
+            rc = 1;
+            break;
+        }
+        i += 3;
+        ec_volume_desc_init(&vd);
+        vd.nx = iv.dims[0];
+        vd.ny = iv.dims[1];
+        vd.nz = iv.dims[2];
+        vd.type = iv.type;
+        memcpy(vd.spacing, iv.spacing, sizeof vd.spacing);
+        vd.data = iv.data;
+        vd.flags = EC_VOLUME_BORROW;
+        if (ec_volume_create(ctx, &vd, &rv.vol) != EC_OK ||
+            tfmap_of(ctx, rv.vol, vn, nvn, &rv)) {
+            fprintf(stderr, "roofline: %s\n", ec_ctx_last_error(ctx));
+            rc = 1;
+        } else {
+            rc = bench_volume(csv, &rv, target, reps);
+        }
+        ec_volume_destroy(rv.vol);
+        free(rv.table);
+        ec_io_free(vn);
+        ec_io_volume_free(&iv);
+    }
+    fclose(csv);
+    ec_io_free(nodes);
+    ec_ctx_destroy(ctx);
+    return rc;
+}
