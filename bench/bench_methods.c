@@ -639,6 +639,7 @@ int main(int argc, char **argv)
     const char *out = NULL, *only = "table3,grid,scaling";
     int32_t reps = 3, grid_reps = 1, sc_reps = 2, tl[8] = {1, 2}, i;
     int n_tl = 2, bad = 0, rc = 0;
+    setvbuf(stdout, NULL, _IOLBF, 0); /* progress shows through tee */
     memset(&sc, 0, sizeof sc);
     sc.size = 256;
     sc.frames = 40;

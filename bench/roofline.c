@@ -314,6 +314,7 @@ int main(int argc, char **argv)
     static const int32_t small[3] = {32, 32, 32}, big[3] = {512, 512, 141};
     const int32_t *syn[2] = {small, big};
     static const char *const syn_names[2] = {"cache32", "big512"};
+    setvbuf(stdout, NULL, _IOLBF, 0);
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--volume") && i + 3 < argc) {
             i += 3;
