@@ -73,8 +73,23 @@ IO_LIBS += $(shell $(PKG_CONFIG) --libs zlib)
 IO_PC += zlib
 endif
 
+# SIMD kernels (src/simd/): x86 only; SIMD=0 builds the scalar path alone.
+MACHINE := $(shell $(CC) -dumpmachine 2>/dev/null)
+ifneq ($(filter x86_64% i686% i586% i386% amd64%,$(MACHINE)),)
+SIMD ?= 1
+else
+SIMD := 0
+endif
+ifeq ($(SIMD),1)
+SIMD_SRC := src/simd/sse41.c src/simd/avx2.c src/simd/avx2x4.c
+else
+BASEFLAGS += -DEC_NO_SIMD
+SIMD_SRC :=
+endif
+
 CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
-            src/classify.c src/march.c src/render.c src/sched.c src/cpu.c
+            src/classify.c src/march.c src/render.c src/sched.c src/cpu.c \
+            $(SIMD_SRC)
 IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c
 LIB_SRC := $(CORE_SRC) $(IO_SRC)
 
@@ -92,7 +107,7 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
-        gates nothreads headers fuzz \
+        gates nothreads nosimd headers fuzz \
         demo bench bench-deps deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
@@ -113,6 +128,19 @@ $(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_intern
 $(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -fPIC -c $< -o $@
+
+# Only the kernel files get ISA flags (no -mfma: every path rounds alike).
+$(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
+$(O)/obj/src/simd/avx2.o $(O)/pic/src/simd/avx2.o: SIMD_FLAGS := -mavx2
+$(O)/obj/src/simd/avx2x4.o $(O)/pic/src/simd/avx2x4.o: SIMD_FLAGS := -mavx2
+
+$(O)/obj/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h src/simd/vec128.h include/endocast.h $(wildcard src/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -c $< -o $@
+
+$(O)/pic/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h src/simd/vec128.h include/endocast.h $(wildcard src/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -fPIC -c $< -o $@
 
 $(O)/obj/%.o: %.c include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)
@@ -177,7 +205,16 @@ sanitize: check-asan check-tsan
 
 # Release gates: only ec_* exported; a no-threads build has no pthread
 # symbols; the public headers compile as C99 -pedantic and as C++.
-gates: symbols nothreads headers
+gates: symbols nothreads nosimd headers
+
+# The portable build: SIMD kernels switched off, the whole suite must pass
+# (EC_LOSSLESS_CASES keeps it short; the default build runs the full set).
+nosimd:
+	$(MAKE) O=$(O)-nosimd SIMD=0 WERROR=$(WERROR) SKIP_CTYPES=1 \
+	    EC_LOSSLESS_CASES=$${EC_LOSSLESS_CASES:-500} check
+	@if nm $(O)-nosimd/libendocast.a | grep -q 'avx2_\|sse41_'; then \
+	    echo "nosimd: SIMD=0 build contains SIMD kernels"; exit 1; fi
+	@echo "nosimd: SIMD=0 build passes the suite with the scalar path only"
 
 nothreads:
 	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 \

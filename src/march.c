@@ -379,14 +379,116 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
     }
 }
 
+/* ----------------------------------------------------- scalar kernels */
+
+EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                                    int32_t k0, int32_t n, float *val,
+                                    float *alpha, const int32_t type)
+{
+    int32_t i;
+    uint32_t mask = 0;
+    for (i = 0; i < n; i++) {
+        float t = ec__sample_t(fr, k0 + i), c4[4];
+        float x = coord(r, 0, t), y = coord(r, 1, t), z = coord(r, 2, t);
+        val[i] = ec__sample_ty(fr->vol, type, x, y, z);
+        ec__tf_eval(&fr->tf, val[i], c4);
+        alpha[i] = c4[3];
+        if (c4[3] != 0.0f) mask |= 1u << i;
+    }
+    return mask;
+}
+
+EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                               int32_t k0, int32_t m, const int32_t *lane,
+                               const float *val, float *rgb, const int32_t type)
+{
+    int32_t j;
+    for (j = 0; j < m; j++) {
+        float t = ec__sample_t(fr, k0 + lane[j]), u[3], c4[4], o[3];
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
+        ec__tf_eval(&fr->tf, val[lane[j]], c4);
+        shade_ty(fr->vol, type, &fr->shade, u, r->d, t, c4, o);
+        rgb[j] = o[0];
+        rgb[EC__BATCH + j] = o[1];
+        rgb[2 * EC__BATCH + j] = o[2];
+    }
+}
+
+#define EC__SCALAR_KERN(name, type)                                        \
+    static uint32_t sample_##name(const ec__frame *fr, const ec__ray *r,   \
+                                  int32_t k0, int32_t n, float *val,       \
+                                  float *alpha)                            \
+    {                                                                      \
+        return sample_scalar_ty(fr, r, k0, n, val, alpha, type);           \
+    }                                                                      \
+    static void shade_##name(const ec__frame *fr, const ec__ray *r,        \
+                             int32_t k0, int32_t m, const int32_t *lane,   \
+                             const float *val, float *rgb)                 \
+    {                                                                      \
+        shade_scalar_ty(fr, r, k0, m, lane, val, rgb, type);               \
+    }
+EC__SCALAR_KERN(u8, EC_U8)
+EC__SCALAR_KERN(u16, EC_U16)
+EC__SCALAR_KERN(i16, EC_I16)
+EC__SCALAR_KERN(f32, EC_F32)
+#undef EC__SCALAR_KERN
+
+static const ec__kern kern_scalar[4] = {
+    {sample_u8, shade_u8},
+    {sample_u16, shade_u16},
+    {sample_i16, shade_i16},
+    {sample_f32, shade_f32}
+};
+
+const ec__kern *ec__kern_scalar(int32_t type)
+{
+    return &kern_scalar[type - EC_U8];
+}
+
+const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
+{
+#if EC_HAVE_SIMD
+    /* the gathers take 32-bit byte offsets (plus one slice and row) */
+    double last = (double)(v->n[0] - 1) * (double)v->elem +
+                  (double)(v->n[1] - 1) * (double)v->row +
+                  (double)(v->n[2] - 1) * (double)v->slice;
+    if (last + 8.0 < 2147483647.0) {
+        if (isa == EC_ISA_AVX2) return ec__kern_avx2(v->type);
+        if (isa == EC_ISA_SSE41) return ec__kern_sse41(v->type);
+    }
+#else
+    (void)isa;
+#endif
+    return ec__kern_scalar(v->type);
+}
+
 /* -------------------------------------------------------------- march */
 
-EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
-                        int32_t k_start, unsigned flags, ec__ray_out *o,
-                        const int32_t type)
+/* Index of the lowest set bit of x != 0. */
+static inline int32_t lowest_bit(uint32_t x)
 {
-    const ec_volume *v = fr->vol;
+#if defined(__GNUC__)
+    return (int32_t)__builtin_ctz(x);
+#else
+    int32_t i = 0;
+    while (!(x & 1u)) x >>= 1, i++;
+    return i;
+#endif
+}
+
+/* The march: at each batch head the classification decides whether to
+ * jump; otherwise the next EC__BATCH samples are evaluated together (an
+ * empty sample past the head is evaluated instead of skipped, which
+ * changes no pixel), and the non-empty ones are shaded and composited in
+ * order. The batch structure is the same for every ISA, so the sample
+ * counts are too. */
+void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
+               unsigned flags, ec__ray_out *o)
+{
     const ec_pyramid *p = fr->pyr;
+    const ec__kern *kern = fr->kern;
     const int32_t B = fr->leaf;
     const int32_t *nb = p->nb[0];
     const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
@@ -404,18 +506,17 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
     o->k_dblock = -1;
     o->k_stop = k_out;
     while (k < k_out) {
-        float t = ec__sample_t(fr, k);
-        float u[3], val, c4[4], rgb[3];
-        u[0] = coord(r, 0, t);
-        u[1] = coord(r, 1, t);
-        u[2] = coord(r, 2, t);
+        float val[EC__BATCH], alpha[EC__BATCH], rgb[3 * EC__BATCH];
+        int32_t lane[EC__BATCH], n, m, i, j;
+        uint32_t mask;
         if (skip) {
             const ec__class *cl = fr->cls;
+            float t = ec__sample_t(fr, k);
             int32_t c[3];
             size_t b;
-            c[0] = ec__cell(u[0], fr->n[0]);
-            c[1] = ec__cell(u[1], fr->n[1]);
-            c[2] = ec__cell(u[2], fr->n[2]);
+            c[0] = ec__cell(coord(r, 0, t), fr->n[0]);
+            c[1] = ec__cell(coord(r, 1, t), fr->n[1]);
+            c[2] = ec__cell(coord(r, 2, t), fr->n[2]);
             b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
                 ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
                  (size_t)cl->cdiv[2][c[2] + 1]);
@@ -435,68 +536,68 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
             if ((flags & EC__M_DBLOCK) && o->k_dblock < 0 && !bt[b])
                 o->k_dblock = k;
         }
-        if (o->s == INFINITY) o->s = t;
-        samples++;
-        val = ec__sample_ty(v, type, u[0], u[1], u[2]);
-        ec__tf_eval(&fr->tf, val, c4);
-        if (c4[3] == 0.0f) {
-            k++;
+        if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
+        n = k_out - k < EC__BATCH ? k_out - k : EC__BATCH;
+        mask = kern->sample(fr, r, k, n, val, alpha);
+        if (mask == 0) {
+            samples += (uint32_t)n;
+            k += n;
+            continue;
+        }
+        for (m = 0; mask; mask &= mask - 1u) lane[m++] = lowest_bit(mask);
+        if (o->k_first < 0 && lane[0] > 0 && !(flags & EC__M_FIRST)) {
+            /* start the next batch at the first non-empty sample, so that
+             * the samples a ray composites fill as few batches as they
+             * can (each shading call costs about the same for 1 lane as
+             * for all) */
+            samples += (uint32_t)lane[0];
+            k += lane[0];
             continue;
         }
         if (o->k_first < 0) {
-            o->k_first = k;
-            o->z = t;
+            o->k_first = k + lane[0];
+            o->z = ec__sample_t(fr, o->k_first);
             if (flags & EC__M_FIRST) {
-                o->k_stop = k;
+                samples += (uint32_t)lane[0] + 1u;
+                o->k_stop = o->k_first;
                 break;
             }
         }
-        shade_ty(v, type, &fr->shade, u, r->d, t, c4, rgb);
-        ec__composite(acc, c4[3], rgb);
-        if (acc[3] >= a_stop) {
-            o->k_stop = k + 1;
+        {
+            /* opacity alone decides where the ray stops (the same
+             * operations as ec__composite), so only the samples up to
+             * there are shaded */
+            float a = acc[3], wgt[EC__BATCH];
+            for (j = 0; j < m; j++) {
+                wgt[j] = (1.0f - a) * alpha[lane[j]];
+                a += wgt[j];
+                if (a >= a_stop) break;
+            }
+            i = j < m ? j + 1 : m;
+            if (!(flags & EC__M_ALPHA)) {
+                int32_t q;
+                kern->shade(fr, r, k, i, lane, val, rgb);
+                for (q = 0; q < i; q++) {
+                    acc[0] += wgt[q] * rgb[q];
+                    acc[1] += wgt[q] * rgb[EC__BATCH + q];
+                    acc[2] += wgt[q] * rgb[2 * EC__BATCH + q];
+                }
+            }
+            acc[3] = a;
+        }
+        if (j < m) {
+            samples += (uint32_t)lane[j] + 1u;
+            o->k_stop = k + lane[j] + 1;
             break;
         }
-        k++;
+        samples += (uint32_t)n;
+        k += n;
     }
     o->rgba[0] = acc[0];
     o->rgba[1] = acc[1];
     o->rgba[2] = acc[2];
     o->rgba[3] = acc[3];
     o->samples = samples;
-}
-
-static void march_u8(const ec__frame *fr, const ec__ray *r, int32_t k,
-                     unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_U8);
-}
-static void march_u16(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_U16);
-}
-static void march_i16(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_I16);
-}
-static void march_f32(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_F32);
-}
-
-/* One loop, specialized per scalar type. */
-void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
-               unsigned flags, ec__ray_out *o)
-{
-    switch (fr->vol->type) {
-    case EC_U8: march_u8(fr, r, k_start, flags, o); break;
-    case EC_U16: march_u16(fr, r, k_start, flags, o); break;
-    case EC_I16: march_i16(fr, r, k_start, flags, o); break;
-    default: march_f32(fr, r, k_start, flags, o); break;
-    }
 }
 
 /* ---------------------------------------------------------- corridors */
@@ -580,12 +681,100 @@ static double dda(const ec__frame *fr, const ec__ray *r, double t0,
     }
 }
 
+/* The block walk of dda() (cubes of edge B over the padded leaf grid,
+ * flags blk_n), taking whole cubes of the AND pyramid of blk_n at once: a
+ * pyramid cube whose flag is 1 contains only leaf blocks whose flag is 1,
+ * so the walk finds the same first leaf block with flag 0, and the t at
+ * which the ray enters it comes from the same plane-crossing formula. On
+ * leaving a pyramid cube, the leaf index along the other axes is recomputed
+ * from the ray and clamped into the cube's range, which the ray cannot have
+ * left on those axes before its exit. */
+static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
+                         double cap)
+{
+    const ec__class *cl = fr->cls;
+    const double size = (double)fr->leaf;
+    const int32_t *dims = fr->pyr->nb[0], *pb = cl->pb;
+    double tin = t0, tout = cap, t, inv[3];
+    int32_t p[3], stp[3];
+    int a;
+    for (a = 0; a < 3; a++) inv[a] = r->inv_ud[a] * (double)fr->dt;
+    for (a = 0; a < 3; a++) {
+        double ue = r->ue[a], ud = r->ud[a];
+        double lo = -size, hi = ((double)dims[a] + 1.0) * size;
+        if (ud == 0.0) {
+            if (ue < lo || ue > hi) return cap;
+            continue;
+        }
+        {
+            double t1 = (lo - ue) / ud, t2 = (hi - ue) / ud;
+            if (t1 > t2) { double x = t1; t1 = t2; t2 = x; }
+            if (t1 > tin) tin = t1;
+            if (t2 < tout) tout = t2;
+        }
+    }
+    if (tin >= tout) return cap;
+    t = tin;
+    for (a = 0; a < 3; a++) {
+        double u = (double)r->ue[a] + t * (double)r->ud[a];
+        double f = floor(u / size);
+        if (f < -1.0) f = -1.0;
+        if (f > (double)dims[a]) f = (double)dims[a];
+        /* on the exit face, start in the block the ray goes into */
+        if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
+        p[a] = (int32_t)f + 1;       /* padded index */
+        stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
+    }
+    for (;;) {
+        double best = 1e300;
+        int32_t l = 0, an = -1, np;
+        if (!cl->blk_n[(size_t)p[0] + (size_t)pb[0] *
+                       ((size_t)p[1] + (size_t)pb[1] * (size_t)p[2])])
+            return t;
+        while (l + 1 < cl->nh_levels) {
+            const int32_t *d = cl->nh_dims[l + 1];
+            int32_t s1 = l + 1;
+            if (!cl->blk_nh[cl->nh_off[l + 1] + (size_t)(p[0] >> s1) +
+                            (size_t)d[0] * ((size_t)(p[1] >> s1) +
+                                            (size_t)d[1] *
+                                            (size_t)(p[2] >> s1))])
+                break;
+            l++;
+        }
+        for (a = 0; a < 3; a++) {
+            int32_t q = p[a] >> l, edge;
+            double tm;
+            if (!stp[a]) continue;
+            edge = stp[a] > 0 ? (q + 1) << l : q << l;
+            tm = ((double)(edge - 1) * size - (double)r->ue[a]) * inv[a];
+            if (tm < best) {
+                best = tm;
+                an = a;
+            }
+        }
+        if (an < 0 || best >= tout) return cap;
+        if (best > t) t = best;
+        np = stp[an] > 0 ? ((p[an] >> l) + 1) << l : ((p[an] >> l) << l) - 1;
+        if (np < 0 || np > dims[an] + 1) return cap;
+        if (l > 0)
+            for (a = 0; a < 3; a++) {
+                int32_t q0, q1;
+                double f;
+                if (a == an || !stp[a]) continue;
+                q0 = (p[a] >> l) << l;
+                q1 = q0 + (1 << l) - 1;
+                if (q1 > dims[a] + 1) q1 = dims[a] + 1;
+                f = floor(((double)r->ue[a] + t * (double)r->ud[a]) / size) + 1.0;
+                p[a] = f < (double)q0 ? q0 : (f > (double)q1 ? q1 : (int32_t)f);
+            }
+        p[an] = np;
+    }
+}
+
 void ec__corridors(const ec__frame *fr, const ec__ray *r, double t0,
                    double cap_b, double cap_v, double *dv, double *db)
 {
-    const ec__class *c = fr->cls;
-    double b = dda(fr, r, t0, cap_b, (double)fr->leaf, fr->pyr->nb[0],
-                   c->blk_n);
+    double b = dda_blocks(fr, r, t0, cap_b);
     double w = b;
     if (b < cap_v) w = dda(fr, r, b, cap_v, 1.0, fr->nc, NULL);
     *db = b;
