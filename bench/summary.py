@@ -235,12 +235,14 @@ def main():
                 for r in roof if r["order"] == "coherent"}
         frac = []
         for r in t3:
-            c = ceil.get((r["scene"], r["isa"]))
+            # the roofline kernel of the frames' ISA, else the scalar one
+            kern = r["isa"] if (r["scene"], r["isa"]) in ceil else "scalar"
+            c = ceil.get((r["scene"], kern))
             if not c:
                 continue
             a = float(r["msamples_per_s_med"])
             frac.append({"scene": r["scene"], "method": r["method"],
-                         "isa": r["isa"],
+                         "isa": r["isa"], "roofline_kernel": kern,
                          "achieved_msamples_per_s": f"{a:.2f}",
                          "roofline_msamples_per_s": f"{c:.2f}",
                          "fraction": f"{a / c:.3f}"})
@@ -254,11 +256,16 @@ def main():
               "median over the Table 3 frames) as a fraction of the coherent "
               "roofline of its scene's volume "
               "(`roofline_fraction.csv`):\n")
-            w(table(["scene", "method", "achieved Msamples/s",
-                     "roofline Msamples/s", "fraction"],
-                    [[x["scene"], x["method"], x["achieved_msamples_per_s"],
+            w(table(["scene", "method", "frames' isa", "roofline kernel",
+                     "achieved Msamples/s", "roofline Msamples/s", "fraction"],
+                    [[x["scene"], x["method"], x["isa"], x["roofline_kernel"],
+                      x["achieved_msamples_per_s"],
                       x["roofline_msamples_per_s"], x["fraction"]]
                      for x in frac]))
+            if any(x["isa"] != x["roofline_kernel"] for x in frac):
+                w("Where the frames ran with a SIMD kernel and the roofline "
+                  "has no kernel for that instruction set yet, the fraction "
+                  "is against the scalar roofline and can exceed 1.\n")
             w("A frame does more than the roofline loop: every non-empty "
               "sample is shaded (a central-difference gradient is six more "
               "trilinear samples) and composited, and the skipping methods "
