@@ -6,10 +6,10 @@
  * Every valid scene is rendered with every method (and every ISA this CPU
  * runs) and checked for: status EC_OK; no NaN or infinity in the colour;
  * 0 <= A <= 1; depth and skip either >= 0 or +inf, S <= Z, nothing
- * composited where Z = +inf; one ray a pixel; block, ideal and progressive
- * equal to brute force bit for bit in RGBA and Z (the skip output S is
- * method-specific by definition). The published rule (progressive_paper)
- * must give a valid image, not brute force's.
+ * composited where Z = +inf; one ray a pixel; block, ideal, progressive
+ * and distance equal to brute force bit for bit in RGBA and Z (the skip
+ * output S is method-specific by definition). The published rule
+ * (progressive_paper) must give a valid image, not brute force's.
  *
  * On top of that each case checks a result derived here, independently of
  * the library: with an "opaque" TF (every scalar of the volume maps to the
@@ -216,6 +216,7 @@ static void scene_open_vals(scene *s, ec_ctx *ctx, const vspec *vs,
     rd.height = h;
     rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP;
     rd.n_threads = threads;
+    rd.methods = EC_METHODS_ALL;
     st = ec_render_create(ctx, s->pyr, &rd, &s->r);
     if (st != EC_OK) fail_msg("render: %d %s", (int)st, ec_ctx_last_error(ctx));
 }
@@ -354,10 +355,11 @@ static void check_same(const img *ref, const img *m, const char *what,
  * for bit, progressive_paper only valid. *ref gets scalar brute force;
  * stats[m] (if given) the scalar stats of method m. */
 static void render_all(scene *s, const ec_camera *cam, const ec_settings *st,
-                       img *ref, ec_frame_stats stats[EC_PROGRESSIVE + 1],
+                       img *ref, ec_frame_stats stats[EC_N_METHODS],
                        const char *what)
 {
-    static const int32_t lossless[3] = {EC_BLOCK, EC_IDEAL, EC_PROGRESSIVE};
+    static const int32_t lossless[4] = {EC_BLOCK, EC_IDEAL, EC_PROGRESSIVE,
+                                        EC_DISTANCE};
     img m;
     int q, i;
     img_alloc(ref, s->w, s->h);
@@ -369,7 +371,7 @@ static void render_all(scene *s, const ec_camera *cam, const ec_settings *st,
             render1(s, cam, st, EC_BRUTE, g_isa[q], &m, what);
             check_same(ref, &m, what, EC_BRUTE, g_isa[q]);
         }
-        for (i = 0; i < 3; i++) {
+        for (i = 0; i < 4; i++) {
             render1(s, cam, st, lossless[i], g_isa[q], &m, what);
             check_same(ref, &m, what, lossless[i], g_isa[q]);
             if (stats && g_isa[q] == EC_ISA_SCALAR) stats[lossless[i]] = m.fs;
@@ -923,7 +925,7 @@ static void test_image_shapes(void **state)
         scene s;
         ec_camera cam;
         ec_settings st;
-        ec_frame_stats fst[EC_PROGRESSIVE + 1];
+        ec_frame_stats fst[EC_N_METHODS];
         img ref;
         char what[128];
         int32_t w = shapes[i][0], h = shapes[i][1], ns = shapes[i][2], nl = 1, q;
@@ -1220,7 +1222,7 @@ static void test_tf_transparent(void **state)
     double u[3] = {6.0, 5.0, -10.0};
     float e[3];
     const float f[3] = {0.02f, 0.05f, 1.0f};
-    ec_frame_stats fst[EC_PROGRESSIVE + 1];
+    ec_frame_stats fst[EC_N_METHODS];
     ec_camera cam;
     ec_settings st;
     img ref;
@@ -1237,7 +1239,7 @@ static void test_tf_transparent(void **state)
         if (ref.z[p] != INFINITY || ref.rgba[4 * p + 3] != 0.0f)
             fail_msg("transparent tf: pixel %zu not black", p);
     assert_true(fst[EC_BRUTE].samples > 1000);
-    for (m = EC_BLOCK; m <= EC_PROGRESSIVE; m++) {
+    for (m = EC_BLOCK; m < EC_N_METHODS; m++) {
         if (fst[m].samples != 0)
             fail_msg("transparent tf: %s evaluated %llu samples, want 0",
                      ec_method_name(m), (unsigned long long)fst[m].samples);
@@ -1265,7 +1267,7 @@ static void column_case(ec_ctx *ctx, float alpha, float eps, const char *what)
     const float col[3] = {0.5f, 0.25f, 1.0f};
     float e[3] = {0.5f, 0.5f, -10.0f}, f[3] = {0, 0, 1};
     float acc[4] = {0, 0, 0, 0}, a_stop = 1.0f - eps;
-    ec_frame_stats fst[EC_PROGRESSIVE + 1];
+    ec_frame_stats fst[EC_N_METHODS];
     ec_tf *tf = NULL;
     ec_camera cam;
     ec_settings st;
@@ -1345,7 +1347,7 @@ static void test_tf_opaque_shaded(void **state)
     double u[3] = {6.0, 5.0, -10.0};
     float e[3], tab[8] = {0.2f, 0.4f, 0.6f, 1.0f, 0.9f, 0.8f, 0.7f, 1.0f};
     const float f[3] = {0.02f, 0.05f, 1.0f};
-    ec_frame_stats fst[EC_PROGRESSIVE + 1];
+    ec_frame_stats fst[EC_N_METHODS];
     ec_camera cam;
     ec_settings st;
     ec_tf *tf = NULL;
@@ -1387,7 +1389,7 @@ static void test_step_extremes(void **state)
     /* 4x4x4000 column, eye inside at one end looking along it */
     vspec vs = {EC_I16, {4, 4, 4000}, {1, 1, 1}, {0, 0, 0}};
     float e[3] = {1.5f, 1.25f, 0.5f}, f[3] = {0.01f, 0.02f, 1.0f};
-    ec_frame_stats fst[EC_PROGRESSIVE + 1];
+    ec_frame_stats fst[EC_N_METHODS];
     ec_camera cam;
     ec_settings st;
     img ref;
