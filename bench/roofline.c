@@ -24,12 +24,12 @@
  *
  * Kernels sit in a table of batch functions (a batch of rays in, a checksum
  * out), each tagged with the instruction set it needs; rows are written for
- * the ones ec_isa_supported() accepts. Only the scalar kernel exists today:
- * an SSE4.1 or AVX2 batch kernel (e.g. 4 or 8 rays a lane) is one more
- * entry in `kernels`.
+ * the ones ec_isa_supported() accepts: "scalar" is the per-sample loop,
+ * "scalar8", "sse41" and "avx2" are the march's own batch kernels
+ * (ec__kern.sample, EC__BATCH consecutive samples of one ray a call).
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "render_internal.h"
 #include "ec_io.h"
 #include <math.h>
 #include <stdio.h>
@@ -87,9 +87,57 @@ static double batch_scalar(const ec_volume *v, const ec__tfmap *tf,
     }
 }
 
+/* The march's own batch kernels (ec__kern: value, opacity and the
+ * non-empty mask of EC__BATCH consecutive samples). */
+static double batch_kern(const ec_volume *v, const ec__tfmap *tf,
+                         const rf_ray *rays, size_t n_rays, int32_t isa)
+{
+    const ec__kern *kn = ec__kern_select(isa, v);
+    ec__frame fr;
+    ec__ray ry;
+    double sum = 0.0;
+    size_t i;
+    memset(&fr, 0, sizeof fr);
+    memset(&ry, 0, sizeof ry);
+    fr.vol = v;
+    fr.tf = *tf;
+    fr.dt = 1.0f;
+    for (i = 0; i < n_rays; i++) {
+        float val[EC__BATCH], alpha[EC__BATCH], acc = 0.0f;
+        int32_t k, q;
+        memcpy(ry.ue, rays[i].ue, sizeof ry.ue);
+        memcpy(ry.ud, rays[i].ud, sizeof ry.ud);
+        for (k = 0; k < rays[i].n; k += EC__BATCH) {
+            int32_t m = rays[i].n - k < EC__BATCH ? rays[i].n - k : EC__BATCH;
+            kn->sample(&fr, &ry, k, m, val, alpha);
+            for (q = 0; q < m; q++) acc += alpha[q];
+        }
+        sum += acc;
+    }
+    return sum;
+}
+
+static double batch_scalar8(const ec_volume *v, const ec__tfmap *tf,
+                            const rf_ray *rays, size_t n_rays)
+{
+    return batch_kern(v, tf, rays, n_rays, EC_ISA_SCALAR);
+}
+static double batch_sse41(const ec_volume *v, const ec__tfmap *tf,
+                          const rf_ray *rays, size_t n_rays)
+{
+    return batch_kern(v, tf, rays, n_rays, EC_ISA_SSE41);
+}
+static double batch_avx2(const ec_volume *v, const ec__tfmap *tf,
+                         const rf_ray *rays, size_t n_rays)
+{
+    return batch_kern(v, tf, rays, n_rays, EC_ISA_AVX2);
+}
+
 static const rf_kernel kernels[] = {
     {"scalar", EC_ISA_SCALAR, batch_scalar},
-    /* {"sse41", EC_ISA_SSE41, batch_sse41}, {"avx2", EC_ISA_AVX2, batch_avx2} */
+    {"scalar8", EC_ISA_SCALAR, batch_scalar8},
+    {"sse41", EC_ISA_SSE41, batch_sse41},
+    {"avx2", EC_ISA_AVX2, batch_avx2}
 };
 
 /* ------------------------------------------------------------ rays */
