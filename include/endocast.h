@@ -363,6 +363,7 @@ typedef struct ec_level_info {
     const float *depth;   /* width*height */
     const float *skip;    /* width*height */
     ec_level_stats stats;
+    const float *alpha;   /* width*height (EC_OUT_ALPHA) */
 } ec_level_info;
 
 /* Called after each level on the thread that called ec_render_run,

@@ -35,11 +35,33 @@ static inline float spec_pow(float c, float e)
     return ec_powf(c, e);
 }
 
+/* SPEC 4 lighting from a gradient g (world units). */
+EC_INLINE void light_f(const ec__shade *sh, const float g[3], const float d[3],
+                       float t, const float rgb[3], float out[3])
+{
+    float gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2], c, f;
+    int a;
+    if (gg > 0.0f) {
+        float gl = ec_sqrtf(gg), spec;
+        c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
+        f = sh->ka + sh->kd * c;
+        spec = sh->ks * spec_pow(c, sh->shininess);
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
+    } else {
+        f = sh->ka + sh->kd;
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
+    }
+    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+        float att = 1.0f / (1.0f + sh->k1 * t + sh->k2 * t * t);
+        for (a = 0; a < 3; a++) out[a] *= att;
+    }
+}
+
 EC_INLINE void shade_ty(const ec_volume *v, int32_t type, const ec__shade *sh,
                         const float u[3], const float d[3], float t,
                         const float rgb[3], float out[3])
 {
-    float g[3], gg, c, f;
+    float g[3];
     int a;
     if (!sh->on) {
         out[0] = rgb[0];
@@ -59,21 +81,7 @@ EC_INLINE void shade_ty(const ec_volume *v, int32_t type, const ec__shade *sh,
         g[a] = (ec__sample_ty(v, type, p[0], p[1], p[2]) -
                 ec__sample_ty(v, type, q[0], q[1], q[2])) / (2.0f * v->s[a]);
     }
-    gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-    if (gg > 0.0f) {
-        float gl = ec_sqrtf(gg), spec;
-        c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
-        f = sh->ka + sh->kd * c;
-        spec = sh->ks * spec_pow(c, sh->shininess);
-        for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
-    } else {
-        f = sh->ka + sh->kd;
-        for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
-    }
-    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
-        float att = 1.0f / (1.0f + sh->k1 * t + sh->k2 * t * t);
-        for (a = 0; a < 3; a++) out[a] *= att;
-    }
+    light_f(sh, g, d, t, rgb, out);
 }
 
 void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
@@ -379,11 +387,266 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
     }
 }
 
+/* --------------------------------------------- scalar reference path */
+
+/* The settings the fast loop does not cover (nearest interpolation, double
+ * precision: fr->ref) run the same loop with these helpers. Positions,
+ * cells, jumps and the emptiness test are the float ones of the fast loop,
+ * so classification and skipping stay exact (docs/SPEC-NOTES.md). */
+
+EC_INLINE float voxel_ty(const ec_volume *v, int32_t type, int32_t i,
+                         int32_t j, int32_t k)
+{
+    const unsigned char *p = v->data + (size_t)i * v->elem +
+                             (size_t)j * v->row + (size_t)k * v->slice;
+    switch (type) {
+    case EC_U8: return (float)*p;
+    case EC_U16: { uint16_t x; ec_memcpy(&x, p, 2); return (float)x; }
+    case EC_I16: { int16_t x; ec_memcpy(&x, p, 2); return (float)x; }
+    default: { float x; ec_memcpy(&x, p, 4); return x; }
+    }
+}
+
+/* Nearest voxel along one axis, 0 <= u <= n-1: floor(u) + 1 when the
+ * fraction u - floor(u) (exact in float) is >= 1/2, else floor(u); ties
+ * go up. The index is a corner of the sample's cell on that axis. */
+static inline int32_t nearest_index(float u, int32_t n)
+{
+    int32_t i = (int32_t)u;       /* u >= 0: truncation is floor */
+    if (u - (float)i >= 0.5f) i++;
+    return i > n - 1 ? n - 1 : i;
+}
+
+static inline void nearest_voxel(const ec_volume *v, const float u[3],
+                                 int32_t q[3])
+{
+    q[0] = nearest_index(u[0], v->n[0]);
+    q[1] = nearest_index(u[1], v->n[1]);
+    q[2] = nearest_index(u[2], v->n[2]);
+}
+
+EC_INLINE float nearest_ty(const ec_volume *v, int32_t type, const float u[3])
+{
+    int32_t q[3];
+    nearest_voxel(v, u, q);
+    return voxel_ty(v, type, q[0], q[1], q[2]);
+}
+
+/* Gradient of the nearest-neighbour field: central differences on the
+ * voxel grid at the nearest voxel, neighbours clamped into the volume,
+ * over 2 * spacing (SPEC 4's formula on the voxel lattice). lo[a], hi[a]
+ * get the two voxel values of axis a. */
+EC_INLINE void nearest_pairs(const ec_volume *v, int32_t type,
+                             const float u[3], float lo[3], float hi[3])
+{
+    int32_t q[3];
+    int a;
+    nearest_voxel(v, u, q);
+    for (a = 0; a < 3; a++) {
+        int32_t p1[3], p0[3];
+        p1[0] = p0[0] = q[0];
+        p1[1] = p0[1] = q[1];
+        p1[2] = p0[2] = q[2];
+        if (p1[a] < v->n[a] - 1) p1[a]++;
+        if (p0[a] > 0) p0[a]--;
+        hi[a] = voxel_ty(v, type, p1[0], p1[1], p1[2]);
+        lo[a] = voxel_ty(v, type, p0[0], p0[1], p0[2]);
+    }
+}
+
+EC_INLINE void grad_nearest_f(const ec_volume *v, int32_t type,
+                              const float u[3], float g[3])
+{
+    float lo[3], hi[3];
+    int a;
+    nearest_pairs(v, type, u, lo, hi);
+    for (a = 0; a < 3; a++) g[a] = (hi[a] - lo[a]) / (2.0f * v->s[a]);
+}
+
+EC_INLINE void grad_nearest_d(const ec_volume *v, int32_t type,
+                              const float u[3], double g[3])
+{
+    float lo[3], hi[3];
+    int a;
+    nearest_pairs(v, type, u, lo, hi);
+    for (a = 0; a < 3; a++)
+        g[a] = ((double)hi[a] - (double)lo[a]) / (2.0 * (double)v->s[a]);
+}
+
+/* Trilinear value in double at a domain point (the corners are floats and
+ * the fractions u - i0 exact, so only the lerps differ from float). */
+EC_INLINE double trilinear_d(const ec_volume *v, int32_t type,
+                             const double u[3])
+{
+    int32_t i[3];
+    double f[3], x00, x10, x01, x11, y0, y1;
+    float c[8];
+    int a;
+    for (a = 0; a < 3; a++) {
+        int32_t ii = (int32_t)u[a];
+        if (ii > v->n[a] - 2) ii = v->n[a] - 2;
+        i[a] = ii;
+        f[a] = u[a] - (double)ii;
+    }
+    ec__corners_ty(v, type, i[0], i[1], i[2], c);
+    x00 = EC__LERP((double)c[0], (double)c[1], f[0]);
+    x10 = EC__LERP((double)c[2], (double)c[3], f[0]);
+    x01 = EC__LERP((double)c[4], (double)c[5], f[0]);
+    x11 = EC__LERP((double)c[6], (double)c[7], f[0]);
+    y0 = EC__LERP(x00, x10, f[1]);
+    y1 = EC__LERP(x01, x11, f[1]);
+    return EC__LERP(y0, y1, f[2]);
+}
+
+/* SPEC 4 central differences of the trilinear field, in double. */
+EC_INLINE void grad_trilinear_d(const ec_volume *v, int32_t type,
+                                const float u[3], double g[3])
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        double p[3], q[3], hi = (double)(v->n[a] - 1);
+        p[0] = q[0] = u[0];
+        p[1] = q[1] = u[1];
+        p[2] = q[2] = u[2];
+        p[a] = (double)u[a] + 1.0;
+        q[a] = (double)u[a] - 1.0;
+        if (p[a] > hi) p[a] = hi;
+        if (q[a] < 0.0) q[a] = 0.0;
+        g[a] = (trilinear_d(v, type, p) - trilinear_d(v, type, q)) /
+               (2.0 * (double)v->s[a]);
+    }
+}
+
+/* SPEC 2 lookup in double: x = (v - lo) * (M-1)/(hi-lo), weights and
+ * interpolation in double over the float corrected table. */
+static inline void tf_eval_d(const ec__frame *fr, double val, double out[4])
+{
+    const ec__tfmap *t = &fr->tf;
+    double x = (val - (double)t->lo) * fr->tf_scale_d, w;
+    int32_t mi;
+    const float *e0, *e1;
+    int c;
+    if (!(x > 0.0)) x = 0.0;
+    if (x > (double)t->xmax) x = (double)t->xmax;
+    mi = (int32_t)x;
+    if (mi > t->m - 2) mi = t->m - 2;
+    w = x - (double)mi;
+    e0 = t->table + 4 * (size_t)mi;
+    e1 = e0 + 4;
+    for (c = 0; c < 4; c++)
+        out[c] = (1.0 - w) * (double)e0[c] + w * (double)e1[c];
+}
+
+static inline double spec_pow_d(double c, float e)
+{
+    if (e == (float)(int32_t)e && e <= 256.0f) {
+        int32_t n = (int32_t)e;
+        double r = 1.0, b = c;
+        while (n) {
+            if (n & 1) r *= b;
+            n >>= 1;
+            if (n) b *= b;
+        }
+        return r;
+    }
+    return pow(c, (double)e);
+}
+
+/* SPEC 4 lighting in double. */
+static void light_d(const ec__shade *sh, const double g[3], const float d[3],
+                    double t, const double rgb[3], double out[3])
+{
+    double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2], f;
+    int a;
+    if (gg > 0.0) {
+        double c = fabs(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / sqrt(gg);
+        double spec = (double)sh->ks * spec_pow_d(c, sh->shininess);
+        f = (double)sh->ka + (double)sh->kd * c;
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
+    } else {
+        f = (double)sh->ka + (double)sh->kd;
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
+    }
+    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+        double att = 1.0 / (1.0 + (double)sh->k1 * t + (double)sh->k2 * t * t);
+        for (a = 0; a < 3; a++) out[a] *= att;
+    }
+}
+
+/* Front-to-back compositing of opacity alone: the A of ec__composite, the
+ * same two float operations. */
+static inline void composite_a(float acc[4], float alpha)
+{
+    acc[3] += (1.0f - acc[3]) * alpha;
+}
+
+/* A non-empty sample of the reference path (val, c4: its float value and
+ * lookup, which decided that it is non-empty): shaded and composited into
+ * acc (float) or accd (double precision). Returns 1 when the ray stops by
+ * early termination. */
+EC_INLINE int ref_sample(const ec__frame *fr, int32_t type, const ec__ray *r,
+                         const float u[3], float t, float val,
+                         const float c4[4], float acc[4], double accd[4])
+{
+    const ec_volume *v = fr->vol;
+    const int nearest = fr->interp == EC_INTERP_NEAREST;
+    if (fr->precision == EC_PRECISION_DOUBLE) {
+        double c[4], w;
+        if (nearest) {
+            tf_eval_d(fr, (double)val, c);
+        } else {
+            double ud[3];
+            ud[0] = u[0];
+            ud[1] = u[1];
+            ud[2] = u[2];
+            tf_eval_d(fr, trilinear_d(v, type, ud), c);
+        }
+        w = (1.0 - accd[3]) * c[3];
+        if (fr->colour) {
+            double rgb[3];
+            if (fr->shade.on) {
+                double g[3];
+                if (nearest) grad_nearest_d(v, type, u, g);
+                else grad_trilinear_d(v, type, u, g);
+                light_d(&fr->shade, g, r->d, (double)t, c, rgb);
+            } else {
+                rgb[0] = c[0];
+                rgb[1] = c[1];
+                rgb[2] = c[2];
+            }
+            accd[0] += w * rgb[0];
+            accd[1] += w * rgb[1];
+            accd[2] += w * rgb[2];
+        }
+        accd[3] += w;
+        return accd[3] >= fr->a_stop_d;
+    }
+    /* nearest, float */
+    if (fr->colour) {
+        float rgb[3];
+        if (fr->shade.on) {
+            float g[3];
+            grad_nearest_f(v, type, u, g);
+            light_f(&fr->shade, g, r->d, t, c4, rgb);
+        } else {
+            rgb[0] = c4[0];
+            rgb[1] = c4[1];
+            rgb[2] = c4[2];
+        }
+        ec__composite(acc, c4[3], rgb);
+    } else {
+        composite_a(acc, c4[3]);
+    }
+    return acc[3] >= fr->a_stop;
+}
+
 /* -------------------------------------------------------------- march */
 
+/* ref (a constant per instance) selects the scalar reference helpers
+ * for nearest interpolation and double precision. */
 EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
                         int32_t k_start, unsigned flags, ec__ray_out *o,
-                        const int32_t type)
+                        const int32_t type, const int ref)
 {
     const ec_volume *v = fr->vol;
     const ec_pyramid *p = fr->pyr;
@@ -395,7 +658,9 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
     const float a_stop = fr->a_stop;
     int32_t k = k_start > r->k_in ? k_start : r->k_in;
     const int32_t k_out = r->k_out;
+    const int colour = fr->colour;
     float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    double accd[4] = {0.0, 0.0, 0.0, 0.0};
     uint32_t samples = 0;
 
     o->z = INFINITY;
@@ -437,7 +702,10 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
         }
         if (o->s == INFINITY) o->s = t;
         samples++;
-        val = ec__sample_ty(v, type, u[0], u[1], u[2]);
+        if (ref && fr->interp == EC_INTERP_NEAREST)
+            val = nearest_ty(v, type, u);
+        else
+            val = ec__sample_ty(v, type, u[0], u[1], u[2]);
         ec__tf_eval(&fr->tf, val, c4);
         if (c4[3] == 0.0f) {
             k++;
@@ -447,17 +715,35 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
             o->k_first = k;
             o->z = t;
             if (flags & EC__M_FIRST) {
-                o->k_stop = k;
+                o->k_stop = k + 1;
                 break;
             }
         }
-        shade_ty(v, type, &fr->shade, u, r->d, t, c4, rgb);
-        ec__composite(acc, c4[3], rgb);
+        if (ref) {
+            if (ref_sample(fr, type, r, u, t, val, c4, acc, accd)) {
+                o->k_stop = k + 1;
+                break;
+            }
+            k++;
+            continue;
+        }
+        if (colour) {
+            shade_ty(v, type, &fr->shade, u, r->d, t, c4, rgb);
+            ec__composite(acc, c4[3], rgb);
+        } else {
+            composite_a(acc, c4[3]);
+        }
         if (acc[3] >= a_stop) {
             o->k_stop = k + 1;
             break;
         }
         k++;
+    }
+    if (ref && fr->precision == EC_PRECISION_DOUBLE) {
+        acc[0] = (float)accd[0];
+        acc[1] = (float)accd[1];
+        acc[2] = (float)accd[2];
+        acc[3] = (float)accd[3];
     }
     o->rgba[0] = acc[0];
     o->rgba[1] = acc[1];
@@ -466,31 +752,36 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
     o->samples = samples;
 }
 
-static void march_u8(const ec__frame *fr, const ec__ray *r, int32_t k,
-                     unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_U8);
-}
-static void march_u16(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_U16);
-}
-static void march_i16(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_I16);
-}
-static void march_f32(const ec__frame *fr, const ec__ray *r, int32_t k,
-                      unsigned flags, ec__ray_out *o)
-{
-    march_ty(fr, r, k, flags, o, EC_F32);
-}
+#define EC__MARCH_FN(name, type, ref)                                     \
+    static void name(const ec__frame *fr, const ec__ray *r, int32_t k,    \
+                     unsigned flags, ec__ray_out *o)                      \
+    {                                                                     \
+        march_ty(fr, r, k, flags, o, type, ref);                          \
+    }
+EC__MARCH_FN(march_u8, EC_U8, 0)
+EC__MARCH_FN(march_u16, EC_U16, 0)
+EC__MARCH_FN(march_i16, EC_I16, 0)
+EC__MARCH_FN(march_f32, EC_F32, 0)
+EC__MARCH_FN(march_ref_u8, EC_U8, 1)
+EC__MARCH_FN(march_ref_u16, EC_U16, 1)
+EC__MARCH_FN(march_ref_i16, EC_I16, 1)
+EC__MARCH_FN(march_ref_f32, EC_F32, 1)
+#undef EC__MARCH_FN
 
-/* One loop, specialized per scalar type. */
+/* One loop, specialized per scalar type, and per path: the fast one
+ * (trilinear, float) or the scalar reference one (fr->ref). */
 void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
                unsigned flags, ec__ray_out *o)
 {
+    if (fr->ref) {
+        switch (fr->vol->type) {
+        case EC_U8: march_ref_u8(fr, r, k_start, flags, o); break;
+        case EC_U16: march_ref_u16(fr, r, k_start, flags, o); break;
+        case EC_I16: march_ref_i16(fr, r, k_start, flags, o); break;
+        default: march_ref_f32(fr, r, k_start, flags, o); break;
+        }
+        return;
+    }
     switch (fr->vol->type) {
     case EC_U8: march_u8(fr, r, k_start, flags, o); break;
     case EC_U16: march_u16(fr, r, k_start, flags, o); break;

@@ -27,7 +27,7 @@ struct ec_render {
     int32_t w, h;
     uint32_t outputs, methods;
     int32_t n_threads;
-    float *rgba, *z, *s;
+    float *rgba, *z, *s, *a;
     float *dv, *db, *dirs;
     int32_t *kfirst;
     ec__class cls;
@@ -37,6 +37,7 @@ struct ec_render {
     float tf_lo, tf_hi, tf_lref;
     double tf_dt;          /* step the table is corrected for; 0 none */
     int class_valid;
+    double classify_ms;    /* classification time of the current frame */
     ec__pool *pool;
     ec__wstats *ws;
     ec__frame fr;
@@ -85,6 +86,7 @@ static void free_buffers(ec_render *r)
     ec__free(c, r->rgba);
     ec__free(c, r->z);
     ec__free(c, r->s);
+    ec__free(c, r->a);
     ec__free(c, r->dv);
     ec__free(c, r->db);
     ec__free(c, r->dirs);
@@ -118,7 +120,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                            "render: image %dx%d, each side must be 1..65536",
                            (int)d.width, (int)d.height);
     if (d.outputs == 0) d.outputs = EC_OUT_RGBA;
-    if (d.outputs & ~(uint32_t)(EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP))
+    if (d.outputs & ~(uint32_t)(EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP |
+                                EC_OUT_ALPHA))
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown output bits 0x%x",
                            (unsigned)d.outputs);
     if (d.methods == 0) d.methods = 0x1fu;
@@ -145,6 +148,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (d.outputs & EC_OUT_RGBA) r->rgba = (float *)ec__calloc(ctx, npix, 16);
     if (d.outputs & EC_OUT_DEPTH) r->z = (float *)ec__calloc(ctx, npix, 4);
     if (d.outputs & EC_OUT_SKIP) r->s = (float *)ec__calloc(ctx, npix, 4);
+    if (d.outputs & EC_OUT_ALPHA) r->a = (float *)ec__calloc(ctx, npix, 4);
     if (need_aux) {
         r->dv = (float *)ec__calloc(ctx, npix, 4);
         r->db = (float *)ec__calloc(ctx, npix, 4);
@@ -157,6 +161,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (((d.outputs & EC_OUT_RGBA) && !r->rgba) ||
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
+        ((d.outputs & EC_OUT_ALPHA) && !r->a) ||
         (need_aux && (!r->dv || !r->db)) || (need_cells && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
@@ -202,6 +207,7 @@ const float *ec_render_output(const ec_render *r, uint32_t which)
     case EC_OUT_RGBA: return r->rgba;
     case EC_OUT_DEPTH: return r->z;
     case EC_OUT_SKIP: return r->s;
+    case EC_OUT_ALPHA: return r->a;
     default: return NULL;
     }
 }
@@ -248,11 +254,13 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
 }
 
 /* Corrects the table for dt; reclassifies when the set of zero-opacity
- * entries changed (or was never classified). */
+ * entries changed (or was never classified), and then records the time in
+ * r->classify_ms. Nothing is redone while the TF and dt stay the same. */
 static void prepare_tf(ec_render *r, double dt, double lref)
 {
     int32_t i;
     int same = r->class_valid;
+    r->classify_ms = 0.0;
     if (r->tf_dt == dt && r->class_valid) return;
     ec__tf_correct(r->tf_raw, r->tf_m, dt, lref, r->tf_tmp);
     for (i = 0; i < r->tf_m && same; i++)
@@ -270,9 +278,13 @@ static void prepare_tf(ec_render *r, double dt, double lref)
     r->fr.tf.scale = (float)((double)(r->tf_m - 1) /
                              ((double)r->tf_hi - (double)r->tf_lo));
     r->fr.tf.xmax = (float)(r->tf_m - 1);
+    r->fr.tf_scale_d = (double)(r->tf_m - 1) /
+                       ((double)r->tf_hi - (double)r->tf_lo);
     if (!same) {
+        double t0 = ec__now_ms();
         ec__classify(r->pyr, &r->fr.tf, &r->cls, r->pool);
         r->class_valid = 1;
+        r->classify_ms = ec__now_ms() - t0;
     }
 }
 
@@ -297,6 +309,7 @@ static void put(const ec__frame *fr, size_t i, const ec__ray_out *o)
     }
     if (fr->z) fr->z[i] = o->z;
     if (fr->s) fr->s[i] = o->s;
+    if (fr->alpha) fr->alpha[i] = o->rgba[3];
 }
 
 static double sin_between(const float a[3], const float b[3])
@@ -373,13 +386,14 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
     ec__ray ray;
     ec__ray_out o;
     int32_t k0 = 0;
+    const unsigned mf = fr->mflags;
     ec__ray_setup(fr, x, y, &ray);
     switch (fr->method) {
     case EC_BRUTE:
-        ec__march(fr, &ray, 0, 0, &o);
+        ec__march(fr, &ray, 0, mf, &o);
         break;
     case EC_BLOCK:
-        ec__march(fr, &ray, 0, EC__M_BLOCKS, &o);
+        ec__march(fr, &ray, 0, mf | EC__M_BLOCKS, &o);
         break;
     case EC_IDEAL:
         if (job->pass == 0) {
@@ -389,9 +403,9 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         }
         if (fr->kfirst[i] < 0) {
             /* nothing non-empty: no sample to take */
-            ec__march(fr, &ray, ray.k_out, 0, &o);
+            ec__march(fr, &ray, ray.k_out, mf, &o);
         } else {
-            ec__march(fr, &ray, fr->kfirst[i], 0, &o);
+            ec__march(fr, &ray, fr->kfirst[i], mf, &o);
         }
         break;
     case EC_PROGRESSIVE_PAPER: {
@@ -404,7 +418,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             }
             if (n > 0) k0 = ec__first_k_at_or_after(fr, de);
         }
-        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_DBLOCK, &o);
+        ec__march(fr, &ray, k0, mf | EC__M_BLOCKS | EC__M_DBLOCK, &o);
         fr->dv[i] = o.k_first < 0 ? INFINITY
                     : ec__sample_t(fr, o.k_first > 0 ? o.k_first - 1 : 0);
         fr->db[i] = o.k_dblock < 0 ? INFINITY
@@ -441,7 +455,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             if (dv > L) L = dv;
         }
         if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
-        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_CELLS, &o);
+        ec__march(fr, &ray, k0, mf | EC__M_BLOCKS | EC__M_CELLS, &o);
         break;
     }
     }
@@ -483,6 +497,7 @@ static void fill_preview(ec_render *r, int32_t s)
             if (r->rgba) ec_memcpy(r->rgba + 4 * i, r->rgba + 4 * j, 16);
             if (r->z) r->z[i] = r->z[j];
             if (r->s) r->s[i] = r->s[j];
+            if (r->a) r->a[i] = r->a[j];
         }
 }
 
@@ -531,13 +546,22 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
                       "settings: isa %s not supported by this build or CPU",
                       ec_isa_name(st->isa));
     fr->isa = st->isa == EC_ISA_AUTO ? ec_isa_best() : st->isa;
-    if (st->interp != EC_INTERP_TRILINEAR)
-        return R_FAIL(r, EC_EUNSUPPORTED, "settings: interp %d not supported",
+    if (st->interp != EC_INTERP_TRILINEAR && st->interp != EC_INTERP_NEAREST)
+        return R_FAIL(r, EC_EINVAL, "settings: unknown interp %d",
                       (int)st->interp);
-    if (st->precision != EC_PRECISION_FLOAT)
-        return R_FAIL(r, EC_EUNSUPPORTED,
-                      "settings: precision %d not supported",
+    if (st->precision != EC_PRECISION_FLOAT &&
+        st->precision != EC_PRECISION_DOUBLE)
+        return R_FAIL(r, EC_EINVAL, "settings: unknown precision %d",
                       (int)st->precision);
+    fr->interp = st->interp;
+    fr->precision = st->precision;
+    fr->ref = st->interp != EC_INTERP_TRILINEAR ||
+              st->precision != EC_PRECISION_FLOAT;
+    /* render only what is asked: colour work only for RGBA, and rays that
+     * stop at their first non-empty sample when no opacity is wanted */
+    fr->colour = (r->outputs & EC_OUT_RGBA) != 0;
+    fr->mflags = (r->outputs & (EC_OUT_RGBA | EC_OUT_ALPHA)) ? 0u
+                                                             : EC__M_FIRST;
     if (st->max_level < -1)
         return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
                       (int)st->max_level);
@@ -574,6 +598,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
         fr->k_tmax = fr->k_max;
     }
     fr->a_stop = 1.0f - st->ert_eps;
+    fr->a_stop_d = 1.0 - (double)st->ert_eps;
     fr->shade.on = st->shade != 0;
     fr->shade.ka = st->ka;
     fr->shade.kd = st->kd;
@@ -595,6 +620,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     fr->rgba = r->rgba;
     fr->z = r->z;
     fr->s = r->s;
+    fr->alpha = r->a;
     fr->dv = r->dv;
     fr->db = r->db;
     fr->dirs = r->dirs;
@@ -690,11 +716,15 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
     ec_memset(&fs, 0, sizeof fs);
     fs.struct_size = sizeof fs;
     fs.isa = r->fr.isa;
+    fs.classify_ms = r->classify_ms;
     progressive = st.method == EC_PROGRESSIVE ||
                   st.method == EC_PROGRESSIVE_PAPER;
     n_levels = 1;
     if (progressive)
         for (interval = st.ns; interval > 1; interval /= 2) n_levels++;
+    /* max_level L: a preview, levels 0..L only */
+    if (progressive && st.max_level >= 0 && st.max_level + 1 < n_levels)
+        n_levels = st.max_level + 1;
     job.r = r;
     if (st.method == EC_IDEAL) {
         double t0 = ec__now_ms();
@@ -732,10 +762,13 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
         fs.skipped += ls->skipped;
         fs.ms += ls->ms;
         fs.n_levels = l + 1;
+        /* the buffers of a preview (max_level) are those the callback
+         * of its last level sees */
+        if (interval > 1 && (fn || l == n_levels - 1))
+            fill_preview(r, interval);
         if (fn) {
             ec_level_info info;
             int32_t ret;
-            if (interval > 1) fill_preview(r, interval);
             ec_memset(&info, 0, sizeof info);
             info.struct_size = sizeof info;
             info.level = l;
@@ -746,6 +779,7 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
             info.rgba = r->rgba;
             info.depth = r->z;
             info.skip = r->s;
+            info.alpha = r->a;
             info.stats = *ls;
             ec__fpu_leave(fpu);
             ret = fn(user, &info);

@@ -69,6 +69,18 @@ typedef struct ec__frame {
     int32_t k_max;         /* no sample index beyond this is ever inside */
     int32_t k_tmax;        /* last sample index with t_k <= t_max */
     float a_stop;          /* 1 - eps */
+    double a_stop_d;       /* 1 - eps in double (EC_PRECISION_DOUBLE) */
+    int32_t interp;        /* EC_INTERP_* */
+    int32_t precision;     /* EC_PRECISION_* */
+    int32_t ref;           /* 1: nearest or double: the scalar reference
+                              loop (march.c); SIMD kernels, where built,
+                              serve only ref == 0 */
+    int32_t colour;        /* 1: RGBA requested: shade and composite colour;
+                              0: opacity alone (alpha or depth only) */
+    unsigned mflags;       /* EC__M_FIRST when neither RGBA nor alpha is
+                              requested: rays stop at the first non-empty
+                              sample */
+    double tf_scale_d;     /* (M-1)/(hi-lo) in double (double precision) */
     float s_min;
     int32_t method;
     int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
@@ -81,6 +93,7 @@ typedef struct ec__frame {
     double t_far;          /* no in-domain point is farther from the eye */
     int32_t w, h;
     float *rgba, *z, *s;   /* outputs (NULL if not requested) */
+    float *alpha;
     float *dv, *db;        /* per pixel: corridor lengths, or the paper's
                               voxel-/block-wise depths */
     float *dirs;           /* progressive: unit direction of each cast ray
@@ -118,7 +131,8 @@ typedef struct ec__ray_out {
 enum {
     EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
     EC__M_CELLS = 2,       /* jump over transparent cells */
-    EC__M_FIRST = 4,       /* stop at the first non-empty sample */
+    EC__M_FIRST = 4,       /* stop at the first non-empty sample (k_stop
+                              is the sample after it) */
     EC__M_DBLOCK = 8       /* record k_dblock (progressive_paper) */
 };
 
