@@ -8,7 +8,11 @@
  * progressive) must give the brute-force RGBA and depth images bit for bit,
  * and every method must have S <= Z wherever Z is finite. The published
  * rule (progressive_paper) may differ: its differing pixels are counted
- * and printed, not asserted.
+ * and printed, not asserted. A share of the cases is rendered again with
+ * the speed/accuracy settings (nearest interpolation, double precision,
+ * shading off, alpha-only and depth-only renderers): the same must hold,
+ * and the alpha-only A and the depth-only Z must be those of the full
+ * render with the same settings.
  *
  * EC_LOSSLESS_CASES=n   number of random cases (default 3000)
  * EC_LOSSLESS_SEED=s    base seed (default fixed)
@@ -84,6 +88,8 @@ typedef struct lcase {
     int32_t variant;  /* 1: also a renderer with one method and RGBA only */
     ec_camera cam2;
     float step2;
+    int32_t knob;     /* 1: also rendered with the knob settings below */
+    int32_t knob_interp, knob_prec, knob_shade, knob_out;
 } lcase;
 
 static size_t type_size(int32_t t)
@@ -126,6 +132,10 @@ static void print_case(const lcase *c)
                   (double)c->cam.forward[1], (double)c->cam.forward[2],
                   (double)c->cam.up[0], (double)c->cam.up[1], (double)c->cam.up[2],
                   (double)c->cam.fov_deg);
+    if (c->knob)
+        print_message("  knobs: interp %d precision %d shade %d outputs %d\n",
+                      (int)c->knob_interp, (int)c->knob_prec, (int)c->knob_shade,
+                      (int)c->knob_out);
     print_message("  image %dx%d ns %d leaf %d threads %d step %.9g eps %.9g t_max %.9g"
                   " shade %d (%.3g %.3g %.3g %.3g %.3g %.3g) rerender %d variant %d\n",
                   (int)c->w, (int)c->h, (int)c->ns, (int)c->leaf, (int)c->threads,
@@ -796,6 +806,12 @@ static void gen_case(lcase *c, int32_t index, uint64_t base)
         gen_camera(&r, c, &c->cam2, &k2);
         c->step2 = c->st.step > 0 ? c->st.step * rf(&r, 0.5, 1.5) : 0.37f * c->sp[ri(&r, 0, 2)];
     }
+    /* drawn last, so that the cases above stay what they were */
+    c->knob = rp(&r, 0.3);
+    c->knob_interp = rp(&r, 0.5) ? EC_INTERP_NEAREST : EC_INTERP_TRILINEAR;
+    c->knob_prec = rp(&r, 0.4) ? EC_PRECISION_DOUBLE : EC_PRECISION_FLOAT;
+    c->knob_shade = rp(&r, 0.5) ? c->st.shade : !c->st.shade;
+    c->knob_out = ri(&r, 0, 3);
 }
 
 /* ----------------------------------------------------------- running */
@@ -1003,6 +1019,119 @@ static int run_variants(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr, cons
     return bad;
 }
 
+/* The case again with its knob settings: every method against brute
+ * force on a full renderer (RGBA, A, Z, S) and on a renderer with fewer
+ * outputs (alpha only, depth only, alpha + depth, depth + skip), whose A
+ * and Z must also be the full renderer's. */
+static int run_knobs(ec_ctx *ctx, const lcase *c, const ec_pyramid *pyr, const ec_tf *tf,
+                     totals *tot)
+{
+    static const uint32_t outs[4] = {EC_OUT_ALPHA, EC_OUT_DEPTH,
+                                     EC_OUT_ALPHA | EC_OUT_DEPTH,
+                                     EC_OUT_DEPTH | EC_OUT_SKIP};
+    const uint32_t o2 = outs[c->knob_out];
+    size_t np = (size_t)c->w * c->h, p;
+    float *ref = malloc(np * 16), *refz = malloc(np * 4), *refs = malloc(np * 4);
+    ec_render *F = NULL, *R = NULL;
+    ec_settings st = c->st;
+    ec_status rc;
+    int32_t mi;
+    int bad = 0;
+    assert_non_null(ref);
+    assert_non_null(refz);
+    assert_non_null(refs);
+    st.interp = c->knob_interp;
+    st.precision = c->knob_prec;
+    st.shade = c->knob_shade;
+    rc = open_renderer2(ctx, c, pyr, EC_OUT_RGBA | EC_OUT_ALPHA | EC_OUT_DEPTH | EC_OUT_SKIP,
+                        0, &F);
+    if (rc == EC_OK) rc = ec_render_set_tf(F, tf);
+    if (rc == EC_OK) rc = open_renderer2(ctx, c, pyr, o2, 0, &R);
+    if (rc == EC_OK) rc = ec_render_set_tf(R, tf);
+    for (mi = 0; mi < 5 && rc == EC_OK && !bad; mi++) {
+        static const int32_t ms[5] = {EC_BRUTE, EC_BLOCK, EC_IDEAL, EC_PROGRESSIVE,
+                                      EC_PROGRESSIVE_PAPER};
+        const float *rgba, *A, *Z, *S;
+        ec_frame_stats ff, fr;
+        st.method = ms[mi];
+        memset(&ff, 0, sizeof ff);
+        ff.struct_size = sizeof ff;
+        fr = ff;
+        rc = ec_render_run(F, &c->cam, &st, NULL, NULL, &ff);
+        if (rc == EC_OK) rc = ec_render_run(R, &c->cam, &st, NULL, NULL, &fr);
+        if (rc != EC_OK) break;
+        tot->renders += 2;
+        rgba = ec_render_output(F, EC_OUT_RGBA);
+        A = ec_render_output(F, EC_OUT_ALPHA);
+        Z = ec_render_output(F, EC_OUT_DEPTH);
+        S = ec_render_output(F, EC_OUT_SKIP);
+        for (p = 0; p < np; p++)
+            if (memcmp(A + p, rgba + 4 * p + 3, 4)) {
+                print_case(c);
+                print_message("  knobs %s: alpha output differs from RGBA's A at %d\n",
+                              ec_method_name(ms[mi]), (int)p);
+                bad = 1;
+                break;
+            }
+        if (ms[mi] == EC_BRUTE) {
+            memcpy(ref, rgba, np * 16);
+            memcpy(refz, Z, np * 4);
+            memcpy(refs, S, np * 4);
+        } else if (ms[mi] != EC_PROGRESSIVE_PAPER &&
+                   (memcmp(rgba, ref, np * 16) || memcmp(Z, refz, np * 4))) {
+            if (!bad) print_case(c);
+            print_message("  knobs: %s differs from brute\n", ec_method_name(ms[mi]));
+            bad = 1;
+        }
+        if ((o2 & EC_OUT_ALPHA) &&
+            memcmp(ec_render_output(R, EC_OUT_ALPHA), A, np * 4)) {
+            if (!bad) print_case(c);
+            print_message("  knobs: %s: alpha-only renderer (outputs 0x%x) differs from"
+                          " the full render's A\n", ec_method_name(ms[mi]), (unsigned)o2);
+            bad = 1;
+        }
+        if ((o2 & EC_OUT_DEPTH) &&
+            memcmp(ec_render_output(R, EC_OUT_DEPTH), Z, np * 4)) {
+            if (!bad) print_case(c);
+            print_message("  knobs: %s: renderer with outputs 0x%x differs from the full"
+                          " render's Z\n", ec_method_name(ms[mi]), (unsigned)o2);
+            bad = 1;
+        }
+        if (o2 & EC_OUT_SKIP) {
+            const float *S2 = ec_render_output(R, EC_OUT_SKIP);
+            for (p = 0; p < np; p++)
+                if (memcmp(S2 + p, S + p, 4)) {
+                    if (!bad) print_case(c);
+                    print_message("  knobs: %s: depth-only S differs at %d\n",
+                                  ec_method_name(ms[mi]), (int)p);
+                    bad = 1;
+                    break;
+                }
+        }
+        /* opacity alone evaluates the same samples; a depth render no more */
+        if (ms[mi] != EC_PROGRESSIVE_PAPER &&
+            ((o2 & EC_OUT_ALPHA) ? fr.samples != ff.samples : fr.samples > ff.samples)) {
+            if (!bad) print_case(c);
+            print_message("  knobs: %s: %llu samples with outputs 0x%x, %llu in full\n",
+                          ec_method_name(ms[mi]), (unsigned long long)fr.samples,
+                          (unsigned)o2, (unsigned long long)ff.samples);
+            bad = 1;
+        }
+    }
+    if (rc != EC_OK) {
+        if (!bad) print_case(c);
+        print_message("  knobs: %d (%s): %s\n", (int)rc, ec_status_str(rc),
+                      F ? ec_render_last_error(F) : ec_ctx_last_error(ctx));
+        bad = 1;
+    }
+    ec_render_destroy(F);
+    ec_render_destroy(R);
+    free(ref);
+    free(refz);
+    free(refs);
+    return bad;
+}
+
 static int run_case(ec_ctx *ctx, lcase *c, totals *tot)
 {
     size_t nv = (size_t)c->n[0] * c->n[1] * c->n[2], np = (size_t)c->w * c->h;
@@ -1046,6 +1175,7 @@ static int run_case(ec_ctx *ctx, lcase *c, totals *tot)
     }
     bad |= run_methods(c, R, &c->cam, &c->st, tot, "frame 1", ref_rgba, ref_z);
     if (c->variant) bad |= run_variants(ctx, c, pyr, tf, ref_rgba, ref_z);
+    if (c->knob) bad |= run_knobs(ctx, c, pyr, tf, tot);
     if (c->rerender) {
         /* the same renderer again: another camera, another TF, or another
          * step; the brute image must equal a fresh renderer's */
