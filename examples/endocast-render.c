@@ -42,6 +42,7 @@
 
 enum { EXIT_RUNTIME = 1, EXIT_USAGE = 2 };
 enum { FMT_NONE = 0, FMT_PNG = 1, FMT_EXR = 2 };
+enum { ONLY_NONE = 0, ONLY_DEPTH = 1, ONLY_ALPHA = 2 };
 
 /* ------------------------------------------------------------ messages */
 
@@ -98,8 +99,19 @@ static void print_usage(FILE *fp)
 "  --step MM           sample spacing dt (default 0: half the smallest\n"
 "                      voxel spacing)\n"
 "  --ert EPS           early ray termination at A >= 1 - EPS, [0, 1)\n"
-"                      (default 1/256)\n"
-"  --shade on|off      headlight shading (default on)\n"
+"                      (default 1/256); --eps EPS is the same option\n"
+"  --shade on|off      headlight shading (default on); --no-shade is\n"
+"                      --shade off\n"
+"  --interp I          trilinear | nearest (the nearest voxel, ties at\n"
+"                      .5 go up); default trilinear\n"
+"  --precision P       float | double (colour and opacity accumulated in\n"
+"                      double: a reference for float error); default float\n"
+"  --max-level L       progressive methods: stop after level L, a preview\n"
+"                      at that level's interval (-1: all levels, default)\n"
+"  --only O            render only what is asked: depth (Z alone, every\n"
+"                      ray stops at its first non-empty sample, no\n"
+"                      shading; write it with --depth) or alpha (opacity\n"
+"                      alone, no shading; --out FILE.png writes it grey)\n"
 "  --leaf N            pyramid leaf block size, 2..32 (default 4)\n"
 "  --threads N         render threads, 1..256 (default 1)\n"
 "  --repeat N          render every frame N times and keep the median\n"
@@ -142,6 +154,8 @@ typedef struct options {
     int32_t width, height;
     float step, ert;
     int32_t shade;
+    int32_t interp, precision, max_level;
+    int32_t only;         /* ONLY_NONE, ONLY_DEPTH, ONLY_ALPHA */
     int32_t method;
     int have_compare;
     int32_t compare;
@@ -275,6 +289,10 @@ static void options_init(options *o)
     o->step = 0.0f;
     o->ert = 1.0f / 256.0f;
     o->shade = 1;
+    o->interp = EC_INTERP_TRILINEAR;
+    o->precision = EC_PRECISION_FLOAT;
+    o->max_level = -1;
+    o->only = ONLY_NONE;
     o->method = EC_PROGRESSIVE;
     o->ns = 4;
     o->leaf = EC_LEAF_DEFAULT;
@@ -307,11 +325,13 @@ static int parse_args(int argc, char **argv, options *o)
 
         /* Flags. */
         if (!strcmp(name, "--help") || !strcmp(name, "--quiet") ||
-            !strcmp(name, "--verbose") || !strcmp(name, "--version")) {
+            !strcmp(name, "--verbose") || !strcmp(name, "--version") ||
+            !strcmp(name, "--no-shade")) {
             if (eq) return usage_error("%s takes no value", name);
             if (!strcmp(name, "--help")) return PARSE_HELP;
             if (!strcmp(name, "--version")) return PARSE_VERSION;
             if (!strcmp(name, "--quiet")) o->quiet = 1;
+            else if (!strcmp(name, "--no-shade")) o->shade = 0;
             else o->verbose = 1;
             continue;
         }
@@ -394,11 +414,30 @@ static int parse_args(int argc, char **argv, options *o)
             if (!parse_float(val, &o->step) || !(o->step >= 0.0f))
                 return usage_error("--step '%s': expected mm >= 0 (0: half "
                                    "the smallest spacing)", val);
-        } else if (!strcmp(name, "--ert")) {
+        } else if (!strcmp(name, "--ert") || !strcmp(name, "--eps")) {
             if (!parse_float(val, &o->ert) || !(o->ert >= 0.0f) ||
                 !(o->ert < 1.0f))
-                return usage_error("--ert '%s': expected a number in [0, 1)",
-                                   val);
+                return usage_error("%s '%s': expected a number in [0, 1)",
+                                   name, val);
+        } else if (!strcmp(name, "--interp")) {
+            if (!strcmp(val, "trilinear")) o->interp = EC_INTERP_TRILINEAR;
+            else if (!strcmp(val, "nearest")) o->interp = EC_INTERP_NEAREST;
+            else return usage_error("--interp '%s': expected trilinear or "
+                                    "nearest", val);
+        } else if (!strcmp(name, "--precision")) {
+            if (!strcmp(val, "float")) o->precision = EC_PRECISION_FLOAT;
+            else if (!strcmp(val, "double")) o->precision = EC_PRECISION_DOUBLE;
+            else return usage_error("--precision '%s': expected float or "
+                                    "double", val);
+        } else if (!strcmp(name, "--max-level")) {
+            if (!parse_int(val, -1, EC_MAX_LEVELS - 1, &o->max_level))
+                return usage_error("--max-level '%s': expected an integer "
+                                   "-1..%d", val, EC_MAX_LEVELS - 1);
+        } else if (!strcmp(name, "--only")) {
+            if (!strcmp(val, "depth")) o->only = ONLY_DEPTH;
+            else if (!strcmp(val, "alpha")) o->only = ONLY_ALPHA;
+            else return usage_error("--only '%s': expected depth or alpha",
+                                    val);
         } else if (!strcmp(name, "--shade")) {
             if (!strcmp(val, "on")) o->shade = 1;
             else if (!strcmp(val, "off")) o->shade = 0;
@@ -445,6 +484,11 @@ static int parse_args(int argc, char **argv, options *o)
     if (o->tf == NULL) return usage_error("--tf is required");
     if (o->frames > 0 && o->path == NULL)
         return usage_error("--frames needs --path");
+    if (o->only == ONLY_DEPTH && (o->out || o->levels))
+        return usage_error("--only depth renders no colour: write Z with "
+                           "--depth FILE.png (not --out or --levels)");
+    if (o->only == ONLY_ALPHA && o->out_fmt == FMT_EXR)
+        return usage_error("--only alpha writes a grey PNG, not EXR");
     if (!ends_with(o->volume, ".nrrd") && !ends_with(o->volume, ".nhdr")) {
         if (!o->have_dims || !o->have_type)
             return usage_error("raw volume '%s' needs --dims and --type (or "
@@ -576,7 +620,7 @@ static int32_t on_level(void *user, const ec_level_info *info)
     char *name;
     ec_status st;
 
-    if (info->rgba == NULL) {
+    if (info->rgba == NULL && info->alpha == NULL) {
         lw->failed = 1;
         snprintf(lw->msg, sizeof lw->msg, "level %" PRId32 ": no RGBA buffer",
                  info->level);
@@ -588,8 +632,13 @@ static int32_t on_level(void *user, const ec_level_info *info)
         snprintf(lw->msg, sizeof lw->msg, "out of memory");
         return 1;
     }
-    st = ec_io_write_png(name, info->rgba, info->width, info->height, io_msg,
-                         sizeof io_msg);
+    if (info->rgba)
+        st = ec_io_write_png(name, info->rgba, info->width, info->height,
+                             io_msg, sizeof io_msg);
+    else  /* --only alpha: opaque is white */
+        st = ec_io_write_png_gray(name, info->alpha, info->width,
+                                  info->height, 1.0f, 0.0f, io_msg,
+                                  sizeof io_msg);
     if (st != EC_OK) {
         lw->failed = 1;
         snprintf(lw->msg, sizeof lw->msg, "%s: %s%s%s", name,
@@ -682,11 +731,19 @@ static int write_stats(FILE *fp, const char *name, const options *o,
             "  \"width\": %" PRId32 ",\n  \"height\": %" PRId32 ",\n"
             "  \"fov\": %.6g,\n  \"ns\": %" PRId32 ",\n"
             "  \"step\": %.6g,\n  \"ert\": %.9g,\n  \"shade\": %s,\n"
+            "  \"interp\": \"%s\",\n  \"precision\": \"%s\",\n"
+            "  \"max_level\": %" PRId32 ",\n  \"only\": \"%s\",\n"
             "  \"leaf\": %" PRId32 ",\n  \"threads\": %" PRId32 ",\n"
             "  \"repeat\": %" PRId32 ",\n  \"path_cameras\": %" PRId32 ",\n"
             "  \"load_ms\": %.3f,\n  \"pyramid_ms\": %.3f,\n",
             o->width, o->height, (double)o->fov, o->ns, (double)o->step,
-            (double)o->ert, o->shade ? "true" : "false", o->leaf, o->threads,
+            (double)o->ert, o->shade ? "true" : "false",
+            o->interp == EC_INTERP_NEAREST ? "nearest" : "trilinear",
+            o->precision == EC_PRECISION_DOUBLE ? "double" : "float",
+            o->max_level,
+            o->only == ONLY_DEPTH ? "depth"
+            : o->only == ONLY_ALPHA ? "alpha" : "all",
+            o->leaf, o->threads,
             o->repeat, path_count, finite_or_zero(load_ms),
             finite_or_zero(pyramid_ms));
     fputs("  \"frames\": [", fp);
@@ -908,10 +965,13 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
         ec_render_desc_init(&rd);
         rd.width = o->width;
         rd.height = o->height;
-        rd.outputs = EC_OUT_RGBA;
+        rd.outputs = o->only == ONLY_DEPTH ? 0u
+                     : o->only == ONLY_ALPHA ? (uint32_t)EC_OUT_ALPHA
+                     : (uint32_t)EC_OUT_RGBA;
         if (o->out_fmt == FMT_EXR)
             rd.outputs |= EC_OUT_DEPTH | EC_OUT_SKIP;
-        if (o->depth || o->have_compare) rd.outputs |= EC_OUT_DEPTH;
+        if (o->depth || o->have_compare || o->only == ONLY_DEPTH)
+            rd.outputs |= EC_OUT_DEPTH;
         rd.methods = EC_METHOD_BIT(o->method);
         if (o->have_compare) rd.methods |= EC_METHOD_BIT(o->compare);
         rd.n_threads = o->threads;
@@ -983,6 +1043,9 @@ static int run(app *a)
     set.step = o->step;
     set.ert_eps = o->ert;
     set.shade = o->shade;
+    set.interp = o->interp;
+    set.precision = o->precision;
+    set.max_level = o->max_level;
     cmp_set = set;
     if (o->have_compare) cmp_set.method = o->compare;
 
@@ -1045,10 +1108,12 @@ static int run(app *a)
         }
         fr->st = a->runs[median_run(a->runs, o->repeat)];
 
-        rgba = ec_render_output(a->r, EC_OUT_RGBA);
+        rgba = ec_render_output(a->r, o->only == ONLY_ALPHA ? EC_OUT_ALPHA
+                                                            : EC_OUT_RGBA);
         z = ec_render_output(a->r, EC_OUT_DEPTH);
         s = ec_render_output(a->r, EC_OUT_SKIP);
-        if (rgba == NULL || ((o->depth || o->have_compare ||
+        if ((rgba == NULL && o->only != ONLY_DEPTH) ||
+            ((o->depth || o->have_compare || o->only == ONLY_DEPTH ||
                               o->out_fmt == FMT_EXR) && z == NULL) ||
             (o->out_fmt == FMT_EXR && s == NULL)) {
             fail_msg("%s: the renderer returned no output buffer", what);
@@ -1062,7 +1127,11 @@ static int run(app *a)
                 fail_msg("out of memory");
                 return EXIT_RUNTIME;
             }
-            if (o->out_fmt == FMT_PNG) {
+            if (o->only == ONLY_ALPHA) {
+                st = ec_io_write_png_gray(name, rgba, o->width, o->height,
+                                          1.0f, 0.0f, msg, sizeof msg);
+                rc = st == EC_OK ? 0 : io_fail("writing", name, st, msg);
+            } else if (o->out_fmt == FMT_PNG) {
                 st = ec_io_write_png(name, rgba, o->width, o->height, msg,
                                      sizeof msg);
                 rc = st == EC_OK ? 0 : io_fail("writing", name, st, msg);
@@ -1087,7 +1156,9 @@ static int run(app *a)
         if (o->have_compare) {
             const float *rgba2, *z2;
             int32_t m;
-            memcpy(a->keep_rgba, rgba, n4 * sizeof(float));
+            size_t nc = o->only == ONLY_ALPHA ? n1 : o->only == ONLY_DEPTH
+                        ? 0 : n4;
+            if (nc) memcpy(a->keep_rgba, rgba, nc * sizeof(float));
             memcpy(a->keep_z, z, n1 * sizeof(float));
             for (k = 0; k < o->repeat; k++) {
                 memset(&a->runs[k], 0, sizeof a->runs[k]);
@@ -1106,14 +1177,15 @@ static int run(app *a)
             fr->cmp_ms = a->runs[m].ms;
             fr->cmp_prepass_ms = a->runs[m].prepass_ms;
             fr->cmp_samples = a->runs[m].samples;
-            rgba2 = ec_render_output(a->r, EC_OUT_RGBA);
+            rgba2 = ec_render_output(a->r, o->only == ONLY_ALPHA
+                                               ? EC_OUT_ALPHA : EC_OUT_RGBA);
             z2 = ec_render_output(a->r, EC_OUT_DEPTH);
-            if (rgba2 == NULL || z2 == NULL) {
+            if ((nc && rgba2 == NULL) || z2 == NULL) {
                 fail_msg("%s: the renderer returned no output buffer", what);
                 return EXIT_RUNTIME;
             }
-            fr->rgba_same = memcmp(a->keep_rgba, rgba2, n4 * sizeof(float))
-                            == 0;
+            fr->rgba_same = nc == 0 || memcmp(a->keep_rgba, rgba2,
+                                              nc * sizeof(float)) == 0;
             fr->z_same = memcmp(a->keep_z, z2, n1 * sizeof(float)) == 0;
             identical += fr->rgba_same && fr->z_same;
         }

@@ -216,6 +216,55 @@ if run "--compare brute" "$R" $BASE --path "$PATHF" --frames 2 \
     fi
 fi
 
+# --- speed/accuracy settings -------------------------------------------
+# shellcheck disable=SC2086
+run "--eps alias" "$R" $BASE $cam --eps 0.1 --out "$T/eps.png" &&
+    run "--ert 0.1" "$R" $BASE $cam --ert 0.1 --out "$T/ert.png" && {
+    if cmp -s "$T/eps.png" "$T/ert.png"; then ok "--eps == --ert"; else bad "--eps and --ert differ"; fi
+}
+# shellcheck disable=SC2086
+run "--no-shade" "$R" $BASE $cam --no-shade --out "$T/ns1.png" &&
+    run "--shade off" "$R" $BASE $cam --shade off --out "$T/ns2.png" && {
+    if cmp -s "$T/ns1.png" "$T/ns2.png"; then ok "--no-shade == --shade off"; else bad "--no-shade differs"; fi
+    if cmp -s "$T/ns1.png" "$T/a.png"; then bad "--no-shade image equals the shaded one"; else ok "--no-shade changes the image"; fi
+}
+for knob in "--interp nearest" "--precision double" "--interp nearest --precision double --no-shade" \
+    "--only alpha" "--only depth"; do
+    # shellcheck disable=SC2086
+    if run "$knob --compare brute" "$R" $BASE --path "$PATHF" --frames 2 $knob --compare brute; then
+        grep -q 'images identical: yes$' "$T/out" || bad "$knob: progressive != brute: $(cat "$T/out")"
+    fi
+done
+# shellcheck disable=SC2086
+run "nearest frame" "$R" $BASE $cam --interp nearest --out "$T/near.png" && {
+    if cmp -s "$T/near.png" "$T/a.png"; then bad "nearest image equals trilinear"; else ok "nearest changes the image"; fi
+}
+# shellcheck disable=SC2086
+run "depth of a full render" "$R" $BASE $cam --depth "$T/zfull.png" &&
+    run "--only depth" "$R" $BASE $cam --only depth --depth "$T/zonly.png" --stats "$T/zonly.json" && {
+    if cmp -s "$T/zfull.png" "$T/zonly.png"; then ok "--only depth Z == full Z"; else bad "--only depth Z differs"; fi
+    grep -q '"only": "depth"' "$T/zonly.json" || bad "--only depth: stats key"
+}
+# shellcheck disable=SC2086
+run "--only alpha" "$R" $BASE $cam --only alpha --out "$T/alpha.png" --levels "$T/alv" &&
+    run "--only alpha brute" "$R" $BASE $cam --only alpha --method brute --out "$T/alpha_b.png" && {
+    if is_png "$T/alpha.png" && cmp -s "$T/alpha.png" "$T/alpha_b.png"; then ok "--only alpha progressive == brute"
+    else bad "--only alpha images"; fi
+    is_png "$T/alv_L0.png" || bad "--only alpha level image"
+}
+# shellcheck disable=SC2086
+run "--max-level 0" "$R" $BASE $cam --ns 4 --max-level 0 --out "$T/prev.png" --stats "$T/prev.json" &&
+    run "levels for --max-level" "$R" $BASE $cam --ns 4 --levels "$T/pl" && {
+    if cmp -s "$T/prev.png" "$T/pl_L0.png"; then ok "--max-level 0 == level 0 image"; else bad "--max-level 0 differs from the level 0 image"; fi
+    if command -v python3 >/dev/null 2>&1; then
+        python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+assert d["max_level"] == 0 and len(d["frames"][0]["levels"]) == 1
+assert d["frames"][0]["levels"][0]["interval"] == 4' "$T/prev.json" 2>"$T/err" &&
+            ok "--max-level 0 stats" || bad "--max-level 0 stats"
+    fi
+}
+
 # Raw input: cut the attached data out of the NRRD when it is raw encoded.
 hdr=$(awk '/^$/ { exit } { print }' "$V" 2>/dev/null)
 if echo "$hdr" | grep -q '^encoding: *raw' &&
@@ -300,6 +349,14 @@ fails "--type u32" 2 "$R" --volume "$T/v.raw" --tf "$TF" --dims 4,4,4 \
     --type u32
 fails "--spacing 0,1,1" 2 "$R" --volume "$T/v.raw" --tf "$TF" \
     --dims 4,4,4 --type u8 --spacing 0,1,1
+fails "--interp cubic" 2 "$R" --volume "$V" --tf "$TF" --interp cubic
+fails "--precision half" 2 "$R" --volume "$V" --tf "$TF" --precision half
+fails "--max-level -2" 2 "$R" --volume "$V" --tf "$TF" --max-level -2
+fails "--max-level 16" 2 "$R" --volume "$V" --tf "$TF" --max-level 16
+fails "--only rgb" 2 "$R" --volume "$V" --tf "$TF" --only rgb
+fails "--only depth --out" 2 "$R" --volume "$V" --tf "$TF" --only depth --out "$T/x.png"
+fails "--only alpha --out exr" 2 "$R" --volume "$V" --tf "$TF" --only alpha --out "$T/x.exr"
+fails "--no-shade=1" 2 "$R" --volume "$V" --tf "$TF" --no-shade=1
 fails "unknown option" 2 "$R" --volume "$V" --tf "$TF" --bogus 1
 fails "missing value" 2 "$R" --volume "$V" --tf "$TF" --size
 fails "stray argument" 2 "$R" --volume "$V" --tf "$TF" extra
