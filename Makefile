@@ -4,6 +4,9 @@
 #   make sanitize        the test suite under ASan+UBSan, then TSan
 #   make demo            phantoms + progressive fly-through of the bronchus
 #   make bench           benchmarks
+#   make trade           speed/accuracy trade-off of the settings (a few
+#                        minutes): bench/results/trade.{csv,md,_pareto.png}
+#   make trade-deps      install python3-matplotlib for its plot (root)
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 (default: detected),
@@ -91,7 +94,7 @@ BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
         gates nothreads headers fuzz \
-        demo bench deps install install-pc install-static install-shared \
+        demo bench trade trade-deps deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
 all: features lib examples
@@ -208,6 +211,12 @@ fuzz:
 
 bench: $(BENCHES) $(TOOLS)
 	sh bench/run.sh $(O)
+
+trade: $(O)/bench/trade $(TOOLS)
+	sh bench/trade.sh $(O) $(TRADE_ARGS)
+
+trade-deps:
+	apt-get install -y python3-matplotlib
 
 $(O)/bench/%: bench/%.c $(STATIC)
 	@mkdir -p $(dir $@)

@@ -234,10 +234,15 @@ enum {
 /* Output buffers, a bit each (ec_render_desc.outputs). */
 enum {
     EC_OUT_RGBA = 1u << 0,   /* 4 floats a pixel, premultiplied */
-    EC_OUT_DEPTH = 1u << 1,  /* Z: t of the first non-empty sample, +inf */
+    EC_OUT_DEPTH = 1u << 1,  /* Z: t of the first non-empty sample, +inf.
+                                Without RGBA and ALPHA (a depth-only
+                                render, e.g. for collision checks) every
+                                ray stops at its first non-empty sample
+                                and nothing is shaded */
     EC_OUT_SKIP = 1u << 2,   /* S: t of the first evaluated sample, +inf */
-    EC_OUT_ALPHA = 1u << 3   /* A alone, 1 float a pixel: with EC_OUT_RGBA
-                                absent no colour or shading work is done */
+    EC_OUT_ALPHA = 1u << 3   /* A alone, 1 float a pixel, bitwise the A of
+                                RGBA: with EC_OUT_RGBA absent no colour
+                                or shading work is done */
 };
 
 /* Instruction sets of the sampling loop (ec_settings.isa). Every one gives
@@ -262,14 +267,22 @@ EC_API ec_status ec_isa_from_name(const char *name, int32_t *isa);
 /* Interpolation (ec_settings.interp). */
 enum {
     EC_INTERP_TRILINEAR = 0,  /* SPEC section 1 */
-    EC_INTERP_NEAREST = 1     /* the voxel nearest to the sample point */
+    EC_INTERP_NEAREST = 1     /* the voxel nearest to the sample point, per
+                                 axis floor(u) + 1 if the fraction is
+                                 >= 1/2 (ties go up); shading uses central
+                                 differences on the voxel grid at that
+                                 voxel. docs/SPEC-NOTES.md */
 };
 
 /* Precision of compositing (ec_settings.precision). */
 enum {
     EC_PRECISION_FLOAT = 0,   /* SPEC section 5 in float */
-    EC_PRECISION_DOUBLE = 1   /* C and A accumulated in double: a reference
-                                 for measuring float error */
+    EC_PRECISION_DOUBLE = 1   /* C and A accumulated in double, and the
+                                 value, TF lookup and shading of every
+                                 non-empty sample in double: a reference
+                                 for measuring float error. Which samples
+                                 are non-empty, and Z, are float's.
+                                 Output converted to float; slower */
 };
 
 #define EC_METHOD_BIT(m) (1u << (m))
@@ -314,8 +327,11 @@ typedef struct ec_settings {
                             lacks gives EC_EUNSUPPORTED */
     int32_t interp;      /* EC_INTERP_*; default trilinear */
     int32_t precision;   /* EC_PRECISION_*; default float */
-    int32_t max_level;   /* progressive methods: stop after this level (a
-                            preview at its interval); -1: all (default) */
+    int32_t max_level;   /* progressive methods: stop after level L (a
+                            preview at its interval: the buffers are those
+                            the level callback sees for L, stats n_levels =
+                            L+1); -1: all (default); ignored by the other
+                            methods */
 } ec_settings;
 
 EC_API void ec_settings_init(ec_settings *s);
@@ -381,7 +397,10 @@ EC_API void ec_render_destroy(ec_render *r);
 /* Sets the transfer function (copied: tf may be destroyed afterwards).
  * Allocates the table copy; the block and cell classification is redone
  * lazily at the next frame, in time linear in the number of blocks plus
- * the voxels of blocks that straddle the TF's zero set. */
+ * the voxels of blocks that straddle the TF's zero set. A later change of
+ * step redoes it only if it changes which corrected entries are zero;
+ * nothing else does (ec_frame_stats.classify_ms > 0 on the frames that
+ * classified). */
 EC_API ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf);
 
 /* Renders one frame. settings may be NULL (defaults), fn may be NULL,

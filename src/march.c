@@ -13,6 +13,13 @@
  * and "t_k >= L" each hold on an interval of k. Jumps use that: a float
  * estimate of the box exit is checked by evaluating the cell of the last
  * skipped sample, and corrected by bisection if it is outside the box.
+ *
+ * The loop is instantiated twice per scalar type: the fast path (trilinear,
+ * float) and the scalar reference path for nearest interpolation and
+ * double precision (fr->ref), which differ only in how a sample's value,
+ * shading and compositing are computed. Without an RGBA output only opacity
+ * is composited; without any opacity output (EC__M_FIRST) a ray stops at
+ * its first non-empty sample.
  */
 #include "render_internal.h"
 
