@@ -28,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "endocast.h"
 #include "ec_io.h"
@@ -113,7 +114,10 @@ static void print_usage(FILE *fp)
 "                      shading; write it with --depth) or alpha (opacity\n"
 "                      alone, no shading; --out FILE.png writes it grey)\n"
 "  --leaf N            pyramid leaf block size, 2..32 (default 4)\n"
-"  --threads N         render threads, 1..256 (default 1)\n"
+"  --threads N         render threads, 1..256, or 0: every online core\n"
+"                      (default 1)\n"
+"  --isa I             sampling loop: scalar | sse41 | avx2 | auto (default\n"
+"                      auto: the best this CPU has); all give the same bits\n"
 "  --repeat N          render every frame N times and keep the median\n"
 "                      (lower middle for even N); default 1\n"
 "  --compare M         also render every frame with method M on the same\n"
@@ -160,6 +164,7 @@ typedef struct options {
     int have_compare;
     int32_t compare;
     int32_t ns, leaf, threads;
+    int32_t isa;
     int32_t frames;       /* 0: every camera of the path */
     int32_t repeat;
     int quiet, verbose;
@@ -464,9 +469,21 @@ static int parse_args(int argc, char **argv, options *o)
                 return usage_error("--leaf '%s': expected an integer %d..%d",
                                    val, EC_LEAF_MIN, EC_LEAF_MAX);
         } else if (!strcmp(name, "--threads")) {
-            if (!parse_int(val, 1, MAX_THREADS, &o->threads))
+            if (!parse_int(val, 0, MAX_THREADS, &o->threads))
                 return usage_error("--threads '%s': expected an integer "
-                                   "1..%d", val, MAX_THREADS);
+                                   "0..%d", val, MAX_THREADS);
+            if (o->threads == 0) {
+                long n = sysconf(_SC_NPROCESSORS_ONLN);
+                o->threads = n < 1 ? 1 : (n > MAX_THREADS ? MAX_THREADS
+                                                          : (int32_t)n);
+            }
+        } else if (!strcmp(name, "--isa")) {
+            if (ec_isa_from_name(val, &o->isa) != EC_OK)
+                return usage_error("--isa '%s': expected scalar, sse41, avx2 "
+                                   "or auto", val);
+            if (!ec_isa_supported(o->isa))
+                return usage_error("--isa '%s': not supported by this build "
+                                   "or CPU", val);
         } else if (!strcmp(name, "--frames")) {
             if (!parse_int(val, 1, MAX_FRAMES, &o->frames))
                 return usage_error("--frames '%s': expected an integer >= 1",
@@ -734,6 +751,7 @@ static int write_stats(FILE *fp, const char *name, const options *o,
             "  \"interp\": \"%s\",\n  \"precision\": \"%s\",\n"
             "  \"max_level\": %" PRId32 ",\n  \"only\": \"%s\",\n"
             "  \"leaf\": %" PRId32 ",\n  \"threads\": %" PRId32 ",\n"
+            "  \"isa\": \"%s\",\n"
             "  \"repeat\": %" PRId32 ",\n  \"path_cameras\": %" PRId32 ",\n"
             "  \"load_ms\": %.3f,\n  \"pyramid_ms\": %.3f,\n",
             o->width, o->height, (double)o->fov, o->ns, (double)o->step,
@@ -744,6 +762,7 @@ static int write_stats(FILE *fp, const char *name, const options *o,
             o->only == ONLY_DEPTH ? "depth"
             : o->only == ONLY_ALPHA ? "alpha" : "all",
             o->leaf, o->threads,
+            ec_isa_name(o->isa == EC_ISA_AUTO ? ec_isa_best() : o->isa),
             o->repeat, path_count, finite_or_zero(load_ms),
             finite_or_zero(pyramid_ms));
     fputs("  \"frames\": [", fp);
@@ -1046,6 +1065,7 @@ static int run(app *a)
     set.interp = o->interp;
     set.precision = o->precision;
     set.max_level = o->max_level;
+    set.isa = o->isa;
     cmp_set = set;
     if (o->have_compare) cmp_set.method = o->compare;
 

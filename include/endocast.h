@@ -282,7 +282,9 @@ enum {
                                  non-empty sample in double: a reference
                                  for measuring float error. Which samples
                                  are non-empty, and Z, are float's.
-                                 Output converted to float; slower */
+                                 Output converted to float; slower.
+                                 Nearest and double run the scalar
+                                 kernels (ec_frame_stats.isa: scalar) */
 };
 
 #define EC_METHOD_BIT(m) (1u << (m))

@@ -14,12 +14,11 @@
  * estimate of the box exit is checked by evaluating the cell of the last
  * skipped sample, and corrected by bisection if it is outside the box.
  *
- * The loop is instantiated twice per scalar type: the fast path (trilinear,
- * float) and the scalar reference path for nearest interpolation and
- * double precision (fr->ref), which differ only in how a sample's value,
- * shading and compositing are computed. Without an RGBA output only opacity
- * is composited; without any opacity output (EC__M_FIRST) a ray stops at
- * its first non-empty sample.
+ * Nearest interpolation has its own scalar kernels; double precision uses
+ * the scalar float kernels to decide emptiness and composites in double.
+ * Without an RGBA output only opacity is composited (EC__M_ALPHA); without
+ * any opacity output (EC__M_FIRST) a ray stops at its first non-empty
+ * sample.
  */
 #include "render_internal.h"
 
@@ -396,10 +395,11 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
 
 /* --------------------------------------------- scalar reference path */
 
-/* The settings the fast loop does not cover (nearest interpolation, double
- * precision: fr->ref) run the same loop with these helpers. Positions,
- * cells, jumps and the emptiness test are the float ones of the fast loop,
- * so classification and skipping stay exact (docs/SPEC-NOTES.md). */
+/* Helpers of the settings the SIMD kernels do not cover: nearest
+ * interpolation (its own scalar kernels) and double precision (the double
+ * branch of ec__march). Positions, cells, jumps and the emptiness test are
+ * the float ones, so classification and skipping stay exact
+ * (docs/SPEC-NOTES.md). */
 
 EC_INLINE float voxel_ty(const ec_volume *v, int32_t type, int32_t i,
                          int32_t j, int32_t k)
@@ -580,41 +580,182 @@ static void light_d(const ec__shade *sh, const double g[3], const float d[3],
     }
 }
 
-/* Front-to-back compositing of opacity alone: the A of ec__composite, the
- * same two float operations. */
-static inline void composite_a(float acc[4], float alpha)
+/* ----------------------------------------------------- scalar kernels */
+
+EC_INLINE void sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                                int32_t k0, int32_t n, float *val,
+                                float *alpha, const int32_t type)
 {
-    acc[3] += (1.0f - acc[3]) * alpha;
+    int32_t i;
+    for (i = 0; i < n; i++) {
+        float t = ec__sample_t(fr, k0 + i), c4[4];
+        float x = coord(r, 0, t), y = coord(r, 1, t), z = coord(r, 2, t);
+        val[i] = ec__sample_ty(fr->vol, type, x, y, z);
+        ec__tf_eval(&fr->tf, val[i], c4);
+        alpha[i] = c4[3];
+    }
 }
 
-/* A non-empty sample of the reference path (val, c4: its float value and
- * lookup, which decided that it is non-empty): shaded and composited into
- * acc (float) or accd (double precision). Returns 1 when the ray stops by
- * early termination. */
-EC_INLINE int ref_sample(const ec__frame *fr, int32_t type, const ec__ray *r,
-                         const float u[3], float t, float val,
-                         const float c4[4], float acc[4], double accd[4])
+EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                               int32_t k0, int32_t m, const int32_t *lane,
+                               const float *val, float *rgb, const int32_t type)
+{
+    int32_t j;
+    for (j = 0; j < m; j++) {
+        float t = ec__sample_t(fr, k0 + lane[j]), u[3], c4[4], o[3];
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
+        ec__tf_eval(&fr->tf, val[lane[j]], c4);
+        shade_ty(fr->vol, type, &fr->shade, u, r->d, t, c4, o);
+        rgb[j] = o[0];
+        rgb[EC__BATCH + j] = o[1];
+        rgb[2 * EC__BATCH + j] = o[2];
+    }
+}
+
+#define EC__SCALAR_KERN(name, type)                                        \
+    static void sample_##name(const ec__frame *fr, const ec__ray *r,       \
+                              int32_t k0, int32_t n, float *val,           \
+                              float *alpha)                                \
+    {                                                                      \
+        sample_scalar_ty(fr, r, k0, n, val, alpha, type);                  \
+    }                                                                      \
+    static void shade_##name(const ec__frame *fr, const ec__ray *r,        \
+                             int32_t k0, int32_t m, const int32_t *lane,   \
+                             const float *val, float *rgb)                 \
+    {                                                                      \
+        shade_scalar_ty(fr, r, k0, m, lane, val, rgb, type);               \
+    }
+EC__SCALAR_KERN(u8, EC_U8)
+EC__SCALAR_KERN(u16, EC_U16)
+EC__SCALAR_KERN(i16, EC_I16)
+EC__SCALAR_KERN(f32, EC_F32)
+#undef EC__SCALAR_KERN
+
+static const ec__kern kern_scalar[4] = {
+    {sample_u8, shade_u8},
+    {sample_u16, shade_u16},
+    {sample_i16, shade_i16},
+    {sample_f32, shade_f32}
+};
+
+const ec__kern *ec__kern_scalar(int32_t type)
+{
+    return &kern_scalar[type - EC_U8];
+}
+
+/* Nearest interpolation: the value of the nearest voxel, its TF lookup,
+ * and shading from the voxel-lattice gradient (grad_nearest_f). */
+EC_INLINE void sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
+                                 int32_t k0, int32_t n, float *val,
+                                 float *alpha, const int32_t type)
+{
+    int32_t i;
+    for (i = 0; i < n; i++) {
+        float t = ec__sample_t(fr, k0 + i), u[3], c4[4];
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
+        val[i] = nearest_ty(fr->vol, type, u);
+        ec__tf_eval(&fr->tf, val[i], c4);
+        alpha[i] = c4[3];
+    }
+}
+
+EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__ray *r,
+                                int32_t k0, int32_t m, const int32_t *lane,
+                                const float *val, float *rgb,
+                                const int32_t type)
+{
+    int32_t j;
+    for (j = 0; j < m; j++) {
+        float t = ec__sample_t(fr, k0 + lane[j]), u[3], c4[4], o[3];
+        ec__tf_eval(&fr->tf, val[lane[j]], c4);
+        if (fr->shade.on) {
+            float g[3];
+            u[0] = coord(r, 0, t);
+            u[1] = coord(r, 1, t);
+            u[2] = coord(r, 2, t);
+            grad_nearest_f(fr->vol, type, u, g);
+            light_f(&fr->shade, g, r->d, t, c4, o);
+        } else {
+            o[0] = c4[0];
+            o[1] = c4[1];
+            o[2] = c4[2];
+        }
+        rgb[j] = o[0];
+        rgb[EC__BATCH + j] = o[1];
+        rgb[2 * EC__BATCH + j] = o[2];
+    }
+}
+
+#define EC__NEAREST_KERN(name, type)                                       \
+    static void sample_n_##name(const ec__frame *fr, const ec__ray *r,     \
+                                int32_t k0, int32_t n, float *val,         \
+                                float *alpha)                              \
+    {                                                                      \
+        sample_nearest_ty(fr, r, k0, n, val, alpha, type);                 \
+    }                                                                      \
+    static void shade_n_##name(const ec__frame *fr, const ec__ray *r,      \
+                               int32_t k0, int32_t m, const int32_t *lane, \
+                               const float *val, float *rgb)               \
+    {                                                                      \
+        shade_nearest_ty(fr, r, k0, m, lane, val, rgb, type);              \
+    }
+EC__NEAREST_KERN(u8, EC_U8)
+EC__NEAREST_KERN(u16, EC_U16)
+EC__NEAREST_KERN(i16, EC_I16)
+EC__NEAREST_KERN(f32, EC_F32)
+#undef EC__NEAREST_KERN
+
+static const ec__kern kern_nearest[4] = {
+    {sample_n_u8, shade_n_u8},
+    {sample_n_u16, shade_n_u16},
+    {sample_n_i16, shade_n_i16},
+    {sample_n_f32, shade_n_f32}
+};
+
+const ec__kern *ec__kern_nearest(int32_t type)
+{
+    return &kern_nearest[type - EC_U8];
+}
+
+/* Double precision (docs/SPEC-NOTES.md): the m non-empty samples k0 +
+ * lane[j] of a batch (emptiness as float decided it) composited into
+ * accd in order, each with its value, TF lookup and shading in double;
+ * returns the lane index at which early termination stops the ray, or
+ * m. */
+static int32_t composite_double(const ec__frame *fr, const ec__ray *r,
+                                int32_t k0, int32_t m, const int32_t *lane,
+                                const float *val, unsigned flags,
+                                double accd[4])
 {
     const ec_volume *v = fr->vol;
     const int nearest = fr->interp == EC_INTERP_NEAREST;
-    if (fr->precision == EC_PRECISION_DOUBLE) {
+    int32_t j;
+    for (j = 0; j < m; j++) {
+        float t = ec__sample_t(fr, k0 + lane[j]), u[3];
         double c[4], w;
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
         if (nearest) {
-            tf_eval_d(fr, (double)val, c);
+            tf_eval_d(fr, (double)val[lane[j]], c);
         } else {
             double ud[3];
             ud[0] = u[0];
             ud[1] = u[1];
             ud[2] = u[2];
-            tf_eval_d(fr, trilinear_d(v, type, ud), c);
+            tf_eval_d(fr, trilinear_d(v, v->type, ud), c);
         }
         w = (1.0 - accd[3]) * c[3];
-        if (fr->colour) {
+        if (!(flags & EC__M_ALPHA)) {
             double rgb[3];
             if (fr->shade.on) {
                 double g[3];
-                if (nearest) grad_nearest_d(v, type, u, g);
-                else grad_trilinear_d(v, type, u, g);
+                if (nearest) grad_nearest_d(v, v->type, u, g);
+                else grad_trilinear_d(v, v->type, u, g);
                 light_d(&fr->shade, g, r->d, (double)t, c, rgb);
             } else {
                 rgb[0] = c[0];
@@ -626,37 +767,41 @@ EC_INLINE int ref_sample(const ec__frame *fr, int32_t type, const ec__ray *r,
             accd[2] += w * rgb[2];
         }
         accd[3] += w;
-        return accd[3] >= fr->a_stop_d;
+        if (accd[3] >= fr->a_stop_d) return j;
     }
-    /* nearest, float */
-    if (fr->colour) {
-        float rgb[3];
-        if (fr->shade.on) {
-            float g[3];
-            grad_nearest_f(v, type, u, g);
-            light_f(&fr->shade, g, r->d, t, c4, rgb);
-        } else {
-            rgb[0] = c4[0];
-            rgb[1] = c4[1];
-            rgb[2] = c4[2];
-        }
-        ec__composite(acc, c4[3], rgb);
-    } else {
-        composite_a(acc, c4[3]);
+    return m;
+}
+
+const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
+{
+#if EC_HAVE_SIMD
+    /* the gathers take 32-bit byte offsets (plus one slice and row) */
+    double last = (double)(v->n[0] - 1) * (double)v->elem +
+                  (double)(v->n[1] - 1) * (double)v->row +
+                  (double)(v->n[2] - 1) * (double)v->slice;
+    if (last + 8.0 < 2147483647.0) {
+        if (isa == EC_ISA_AVX2) return ec__kern_avx2(v->type);
+        if (isa == EC_ISA_SSE41) return ec__kern_sse41(v->type);
     }
-    return acc[3] >= fr->a_stop;
+#else
+    (void)isa;
+#endif
+    return ec__kern_scalar(v->type);
 }
 
 /* -------------------------------------------------------------- march */
 
-/* ref (a constant per instance) selects the scalar reference helpers
- * for nearest interpolation and double precision. */
-EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
-                        int32_t k_start, unsigned flags, ec__ray_out *o,
-                        const int32_t type, const int ref)
+/* The march: at each batch head the classification decides whether to
+ * jump; otherwise the next EC__BATCH samples are evaluated together (an
+ * empty sample past the head is evaluated instead of skipped, which
+ * changes no pixel), and the non-empty ones are shaded and composited in
+ * order. The batch structure is the same for every ISA, so the sample
+ * counts are too. */
+void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
+               unsigned flags, ec__ray_out *o)
 {
-    const ec_volume *v = fr->vol;
     const ec_pyramid *p = fr->pyr;
+    const ec__kern *kern = fr->kern;
     const int32_t B = fr->leaf;
     const int32_t *nb = p->nb[0];
     const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
@@ -665,29 +810,27 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
     const float a_stop = fr->a_stop;
     int32_t k = k_start > r->k_in ? k_start : r->k_in;
     const int32_t k_out = r->k_out;
-    const int colour = fr->colour;
     float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     double accd[4] = {0.0, 0.0, 0.0, 0.0};
     uint32_t samples = 0;
 
+    flags |= fr->mflags;
     o->z = INFINITY;
     o->s = INFINITY;
     o->k_first = -1;
     o->k_dblock = -1;
     o->k_stop = k_out;
     while (k < k_out) {
-        float t = ec__sample_t(fr, k);
-        float u[3], val, c4[4], rgb[3];
-        u[0] = coord(r, 0, t);
-        u[1] = coord(r, 1, t);
-        u[2] = coord(r, 2, t);
+        float val[EC__BATCH], alpha[EC__BATCH], rgb[3 * EC__BATCH];
+        int32_t lane[EC__BATCH], n, m, i, j;
         if (skip) {
             const ec__class *cl = fr->cls;
+            float t = ec__sample_t(fr, k);
             int32_t c[3];
             size_t b;
-            c[0] = ec__cell(u[0], fr->n[0]);
-            c[1] = ec__cell(u[1], fr->n[1]);
-            c[2] = ec__cell(u[2], fr->n[2]);
+            c[0] = ec__cell(coord(r, 0, t), fr->n[0]);
+            c[1] = ec__cell(coord(r, 1, t), fr->n[1]);
+            c[2] = ec__cell(coord(r, 2, t), fr->n[2]);
             b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
                 ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
                  (size_t)cl->cdiv[2][c[2] + 1]);
@@ -707,46 +850,58 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
             if ((flags & EC__M_DBLOCK) && o->k_dblock < 0 && !bt[b])
                 o->k_dblock = k;
         }
-        if (o->s == INFINITY) o->s = t;
-        samples++;
-        if (ref && fr->interp == EC_INTERP_NEAREST)
-            val = nearest_ty(v, type, u);
-        else
-            val = ec__sample_ty(v, type, u[0], u[1], u[2]);
-        ec__tf_eval(&fr->tf, val, c4);
-        if (c4[3] == 0.0f) {
-            k++;
+        if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
+        n = k_out - k < EC__BATCH ? k_out - k : EC__BATCH;
+        kern->sample(fr, r, k, n, val, alpha);
+        for (m = 0, i = 0; i < n; i++)
+            if (alpha[i] != 0.0f) lane[m++] = i;
+        if (m == 0) {
+            samples += (uint32_t)n;
+            k += n;
             continue;
         }
         if (o->k_first < 0) {
-            o->k_first = k;
-            o->z = t;
+            o->k_first = k + lane[0];
+            o->z = ec__sample_t(fr, o->k_first);
             if (flags & EC__M_FIRST) {
-                o->k_stop = k + 1;
+                samples += (uint32_t)lane[0] + 1u;
+                o->k_stop = o->k_first + 1;
                 break;
             }
         }
-        if (ref) {
-            if (ref_sample(fr, type, r, u, t, val, c4, acc, accd)) {
-                o->k_stop = k + 1;
-                break;
-            }
-            k++;
-            continue;
-        }
-        if (colour) {
-            shade_ty(v, type, &fr->shade, u, r->d, t, c4, rgb);
-            ec__composite(acc, c4[3], rgb);
+        if (fr->precision == EC_PRECISION_DOUBLE) {
+            j = composite_double(fr, r, k, m, lane, val, flags, accd);
         } else {
-            composite_a(acc, c4[3]);
+            /* opacity alone decides where the ray stops (the same
+             * operations as ec__composite), so only the samples up to
+             * there are shaded */
+            float a = acc[3], wgt[EC__BATCH];
+            for (j = 0; j < m; j++) {
+                wgt[j] = (1.0f - a) * alpha[lane[j]];
+                a += wgt[j];
+                if (a >= a_stop) break;
+            }
+            i = j < m ? j + 1 : m;
+            if (!(flags & EC__M_ALPHA)) {
+                int32_t q;
+                kern->shade(fr, r, k, i, lane, val, rgb);
+                for (q = 0; q < i; q++) {
+                    acc[0] += wgt[q] * rgb[q];
+                    acc[1] += wgt[q] * rgb[EC__BATCH + q];
+                    acc[2] += wgt[q] * rgb[2 * EC__BATCH + q];
+                }
+            }
+            acc[3] = a;
         }
-        if (acc[3] >= a_stop) {
-            o->k_stop = k + 1;
+        if (j < m) {
+            samples += (uint32_t)lane[j] + 1u;
+            o->k_stop = k + lane[j] + 1;
             break;
         }
-        k++;
+        samples += (uint32_t)n;
+        k += n;
     }
-    if (ref && fr->precision == EC_PRECISION_DOUBLE) {
+    if (fr->precision == EC_PRECISION_DOUBLE) {
         acc[0] = (float)accd[0];
         acc[1] = (float)accd[1];
         acc[2] = (float)accd[2];
@@ -757,44 +912,6 @@ EC_INLINE void march_ty(const ec__frame *fr, const ec__ray *r,
     o->rgba[2] = acc[2];
     o->rgba[3] = acc[3];
     o->samples = samples;
-}
-
-#define EC__MARCH_FN(name, type, ref)                                     \
-    static void name(const ec__frame *fr, const ec__ray *r, int32_t k,    \
-                     unsigned flags, ec__ray_out *o)                      \
-    {                                                                     \
-        march_ty(fr, r, k, flags, o, type, ref);                          \
-    }
-EC__MARCH_FN(march_u8, EC_U8, 0)
-EC__MARCH_FN(march_u16, EC_U16, 0)
-EC__MARCH_FN(march_i16, EC_I16, 0)
-EC__MARCH_FN(march_f32, EC_F32, 0)
-EC__MARCH_FN(march_ref_u8, EC_U8, 1)
-EC__MARCH_FN(march_ref_u16, EC_U16, 1)
-EC__MARCH_FN(march_ref_i16, EC_I16, 1)
-EC__MARCH_FN(march_ref_f32, EC_F32, 1)
-#undef EC__MARCH_FN
-
-/* One loop, specialized per scalar type, and per path: the fast one
- * (trilinear, float) or the scalar reference one (fr->ref). */
-void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
-               unsigned flags, ec__ray_out *o)
-{
-    if (fr->ref) {
-        switch (fr->vol->type) {
-        case EC_U8: march_ref_u8(fr, r, k_start, flags, o); break;
-        case EC_U16: march_ref_u16(fr, r, k_start, flags, o); break;
-        case EC_I16: march_ref_i16(fr, r, k_start, flags, o); break;
-        default: march_ref_f32(fr, r, k_start, flags, o); break;
-        }
-        return;
-    }
-    switch (fr->vol->type) {
-    case EC_U8: march_u8(fr, r, k_start, flags, o); break;
-    case EC_U16: march_u16(fr, r, k_start, flags, o); break;
-    case EC_I16: march_i16(fr, r, k_start, flags, o); break;
-    default: march_f32(fr, r, k_start, flags, o); break;
-    }
 }
 
 /* ---------------------------------------------------------- corridors */

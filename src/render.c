@@ -555,13 +555,22 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
                       (int)st->precision);
     fr->interp = st->interp;
     fr->precision = st->precision;
-    fr->ref = st->interp != EC_INTERP_TRILINEAR ||
-              st->precision != EC_PRECISION_FLOAT;
+    /* the SIMD kernels serve trilinear float; nearest and double run the
+     * scalar reference kernels (march.c) */
+    if (st->interp == EC_INTERP_NEAREST) {
+        fr->kern = ec__kern_nearest(v->type);
+        fr->isa = EC_ISA_SCALAR;
+    } else if (st->precision == EC_PRECISION_DOUBLE) {
+        fr->kern = ec__kern_scalar(v->type);
+        fr->isa = EC_ISA_SCALAR;
+    } else {
+        fr->kern = ec__kern_select(fr->isa, v);
+    }
     /* render only what is asked: colour work only for RGBA, and rays that
      * stop at their first non-empty sample when no opacity is wanted */
-    fr->colour = (r->outputs & EC_OUT_RGBA) != 0;
-    fr->mflags = (r->outputs & (EC_OUT_RGBA | EC_OUT_ALPHA)) ? 0u
-                                                             : EC__M_FIRST;
+    fr->mflags = (r->outputs & EC_OUT_RGBA) ? 0u : EC__M_ALPHA;
+    if (!(r->outputs & (EC_OUT_RGBA | EC_OUT_ALPHA)))
+        fr->mflags |= EC__M_FIRST;
     if (st->max_level < -1)
         return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
                       (int)st->max_level);

@@ -56,6 +56,40 @@ static inline int ec__cellbit(const ec__class *cl, const uint64_t *bits,
     return ec__bit(bits + b * (size_t)cl->wpb, bit);
 }
 
+struct ec__frame;
+struct ec__ray;
+
+/* Samples are evaluated in batches of consecutive sample indices. */
+#define EC__BATCH 8
+
+/* Sampling kernels of one instruction set and scalar type. Each computes,
+ * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
+ * so every ISA gives the same bits. */
+typedef struct ec__kern {
+    /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
+     * (1 <= n <= EC__BATCH, all inside the domain): val[i], alpha[i]. */
+    void (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
+                   int32_t k0, int32_t n, float *val, float *alpha);
+    /* Colour of the m samples k0 + lane[j] (values val[lane[j]]): TF
+     * colour, shaded when fr->shade.on; rgb[c * EC__BATCH + j]. */
+    void (*shade)(const struct ec__frame *fr, const struct ec__ray *r,
+                  int32_t k0, int32_t m, const int32_t *lane,
+                  const float *val, float *rgb);
+} ec__kern;
+
+/* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
+ * ones when the ISA is not built in or the volume's byte offsets exceed
+ * the 32-bit range of the gathers. */
+const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v);
+const ec__kern *ec__kern_scalar(int32_t type);
+/* Scalar kernels of nearest interpolation (EC_INTERP_NEAREST). */
+const ec__kern *ec__kern_nearest(int32_t type);
+#if EC_HAVE_SIMD
+const ec__kern *ec__kern_sse41(int32_t type);
+const ec__kern *ec__kern_avx2(int32_t type);
+const ec__kern *ec__kern_avx2x4(int32_t type);
+#endif
+
 /* Everything a worker needs for one frame; read-only while workers run. */
 typedef struct ec__frame {
     const ec_volume *vol;
@@ -71,19 +105,17 @@ typedef struct ec__frame {
     float a_stop;          /* 1 - eps */
     double a_stop_d;       /* 1 - eps in double (EC_PRECISION_DOUBLE) */
     int32_t interp;        /* EC_INTERP_* */
-    int32_t precision;     /* EC_PRECISION_* */
-    int32_t ref;           /* 1: nearest or double: the scalar reference
-                              loop (march.c); SIMD kernels, where built,
-                              serve only ref == 0 */
-    int32_t colour;        /* 1: RGBA requested: shade and composite colour;
-                              0: opacity alone (alpha or depth only) */
-    unsigned mflags;       /* EC__M_FIRST when neither RGBA nor alpha is
-                              requested: rays stop at the first non-empty
-                              sample */
+    int32_t precision;     /* EC_PRECISION_*: double composites in
+                              ec__march's double branch */
+    unsigned mflags;       /* added to every march: EC__M_ALPHA without an
+                              RGBA output, and EC__M_FIRST too when no
+                              opacity is wanted (rays stop at their first
+                              non-empty sample) */
     double tf_scale_d;     /* (M-1)/(hi-lo) in double (double precision) */
     float s_min;
     int32_t method;
     int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
+    const ec__kern *kern;  /* sampling kernels for isa and the volume */
     int32_t corridors;     /* 1: corridor starts are valid this frame */
     double eta;            /* slack for float rounding, in cells: corridors
                               keep the separation below 1 - eta cells (or
@@ -133,7 +165,8 @@ enum {
     EC__M_CELLS = 2,       /* jump over transparent cells */
     EC__M_FIRST = 4,       /* stop at the first non-empty sample (k_stop
                               is the sample after it) */
-    EC__M_DBLOCK = 8       /* record k_dblock (progressive_paper) */
+    EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */
+    EC__M_ALPHA = 16       /* opacity only: no colour, no shading */
 };
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);

@@ -332,7 +332,7 @@ fails "--step -1" 2 "$R" --volume "$V" --tf "$TF" --step -1
 fails "--ert 1" 2 "$R" --volume "$V" --tf "$TF" --ert 1
 fails "--shade maybe" 2 "$R" --volume "$V" --tf "$TF" --shade maybe
 fails "--leaf 1" 2 "$R" --volume "$V" --tf "$TF" --leaf 1
-fails "--threads 0" 2 "$R" --volume "$V" --tf "$TF" --threads 0
+fails "--threads -1" 2 "$R" --volume "$V" --tf "$TF" --threads -1
 fails "--repeat 0" 2 "$R" --volume "$V" --tf "$TF" --repeat 0
 fails "--frames 0" 2 "$R" --volume "$V" --tf "$TF" --path "$PATHF" --frames 0
 fails "--frames without --path" 2 "$R" --volume "$V" --tf "$TF" --frames 2
