@@ -250,7 +250,7 @@ int main(int argc, char **argv)
     ec_io_volume iv;
     ec_volume_desc vd;
     float *nodes;
-    int32_t n_nodes, size = 256, every = 8, reps = 2, threads = 1, i, f, nf = 0;
+    int32_t n_nodes, size = 256, every = 8, reps = 3, threads = 1, i, f, nf = 0;
     int32_t gold_threads = 2;
     int32_t frames[MAXF];
     char msg[256], path[1024];
@@ -348,6 +348,13 @@ int main(int argc, char **argv)
         ec_camera cam;
         int32_t k;
         camera_of(&sc, frames[f], &cam);
+        {
+            /* warm-up: the frame's first render pays for cold caches */
+            ec_settings st;
+            uint64_t sm;
+            settings_of(&sc, &grid[0], &st);
+            (void)timed(r_full, &cam, &st, 1, &sm);
+        }
         for (k = 0; k < NSET; k++) {
             const setting *s = &grid[k];
             ec_render *r = s->outputs == EC_OUT_ALPHA ? r_alpha
