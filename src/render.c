@@ -31,13 +31,15 @@ struct ec_render {
     float *dv, *db, *dirs;
     int32_t *kfirst;
     ec__class cls;
+    ec__dist dist;         /* distance map, allocated for EC_DISTANCE */
+    int dist_valid;        /* the map matches the current classification */
+    double classify_ms;    /* classification time of the current frame */
     /* TF */
     float *tf_raw, *tf_table, *tf_tmp;
     int32_t tf_m;
     float tf_lo, tf_hi, tf_lref;
     double tf_dt;          /* step the table is corrected for; 0 none */
     int class_valid;
-    double classify_ms;    /* classification time of the current frame */
     ec__pool *pool;
     ec__wstats *ws;
     ec__frame fr;
@@ -96,6 +98,7 @@ static void free_buffers(ec_render *r)
     ec__free(c, r->tf_tmp);
     ec__free(c, r->ws);
     ec__class_free(c, &r->cls);
+    ec__dist_free(c, &r->dist);
 }
 
 ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
@@ -105,7 +108,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     ec_render *r;
     size_t npix, n;
     ec_status st;
-    int need_aux, need_cells;
+    int need_aux, need_cells, need_dist;
+    const uint32_t all_methods = EC_METHODS_ALL;
     if (out) *out = NULL;
     if (!ctx) return EC_EINVAL;
     if (!pyr || !desc || !out)
@@ -124,8 +128,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                                 EC_OUT_ALPHA))
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown output bits 0x%x",
                            (unsigned)d.outputs);
-    if (d.methods == 0) d.methods = 0x1fu;
-    if (d.methods & ~0x1fu)
+    if (d.methods == 0) d.methods = EC_METHODS_DEFAULT;
+    if (d.methods & ~all_methods)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown method bits 0x%x",
                            (unsigned)d.methods);
     if (d.n_threads < 0 || d.n_threads > 256)
@@ -144,7 +148,10 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     npix = (size_t)r->w * (size_t)r->h;
     need_aux = (d.methods & (EC_METHOD_BIT(EC_PROGRESSIVE) |
                              EC_METHOD_BIT(EC_PROGRESSIVE_PAPER))) != 0;
-    need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) != 0;
+    need_dist = (d.methods & EC_METHOD_BIT(EC_DISTANCE)) != 0;
+    /* progressive: cell and neighbourhood bits; distance: cell bits */
+    need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) ? 2
+                 : need_dist ? 1 : 0;
     if (d.outputs & EC_OUT_RGBA) r->rgba = (float *)ec__calloc(ctx, npix, 16);
     if (d.outputs & EC_OUT_DEPTH) r->z = (float *)ec__calloc(ctx, npix, 4);
     if (d.outputs & EC_OUT_SKIP) r->s = (float *)ec__calloc(ctx, npix, 4);
@@ -153,7 +160,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->dv = (float *)ec__calloc(ctx, npix, 4);
         r->db = (float *)ec__calloc(ctx, npix, 4);
     }
-    if (need_cells) r->dirs = (float *)ec__calloc(ctx, npix, 3 * sizeof(float));
+    if (need_cells == 2)
+        r->dirs = (float *)ec__calloc(ctx, npix, 3 * sizeof(float));
     if (d.methods & EC_METHOD_BIT(EC_IDEAL))
         r->kfirst = (int32_t *)ec__calloc(ctx, npix, 4);
     r->ws = (ec__wstats *)ec__calloc(ctx, (size_t)r->n_threads,
@@ -162,10 +170,13 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
         ((d.outputs & EC_OUT_ALPHA) && !r->a) ||
-        (need_aux && (!r->dv || !r->db)) || (need_cells && !r->dirs) ||
+        (need_aux && (!r->dv || !r->db)) || (need_cells == 2 && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
     if (ec__class_alloc(ctx, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
+        goto oom;
+    if (need_dist &&
+        ec__dist_alloc(ctx, pyr, r->n_threads, &r->dist) != EC_OK)
         goto oom;
     st = ec__pool_create(ctx, r->n_threads, &r->pool);
     if (st != EC_OK) {
@@ -250,12 +261,17 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     r->tf_lref = tf->l_ref;
     r->tf_dt = 0.0;
     r->class_valid = 0;
+    r->dist_valid = 0;
     return EC_OK;
 }
 
+/* A one-time cost, reported as > 0 even below the clock's resolution so
+ * that the stats say which frame paid it. */
+static double positive_ms(double ms) { return ms > 1e-6 ? ms : 1e-6; }
+
 /* Corrects the table for dt; reclassifies when the set of zero-opacity
- * entries changed (or was never classified), and then records the time in
- * r->classify_ms. Nothing is redone while the TF and dt stay the same. */
+ * entries changed (or was never classified), which also invalidates the
+ * distance map, and records the time in r->classify_ms (0 otherwise). */
 static void prepare_tf(ec_render *r, double dt, double lref)
 {
     int32_t i;
@@ -284,7 +300,8 @@ static void prepare_tf(ec_render *r, double dt, double lref)
         double t0 = ec__now_ms();
         ec__classify(r->pyr, &r->fr.tf, &r->cls, r->pool);
         r->class_valid = 1;
-        r->classify_ms = ec__now_ms() - t0;
+        r->dist_valid = 0;
+        r->classify_ms = positive_ms(ec__now_ms() - t0);
     }
 }
 
@@ -364,7 +381,8 @@ static double sep_rate(const ec__frame *fr, const float d[3],
     if (c < 0.0) c = 0.0;
     if (c > 1.0) c = 1.0;
     for (a = 0; a < 3; a++) {
-        double w = fabs((double)d[a] - c * (double)dn[a]) / fr->vol->s[a];
+        /* times the rounded reciprocal: within the 1e-5 of the margin */
+        double w = fabs((double)d[a] - c * (double)dn[a]) * fr->inv_s[a];
         if (w > r) r = w;
     }
     return r * (1.0 + 1e-5) + 1e-6 / fr->s_min;
@@ -386,14 +404,16 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
     ec__ray ray;
     ec__ray_out o;
     int32_t k0 = 0;
-    const unsigned mf = fr->mflags;
     ec__ray_setup(fr, x, y, &ray);
     switch (fr->method) {
     case EC_BRUTE:
-        ec__march(fr, &ray, 0, mf, &o);
+        ec__march(fr, &ray, 0, 0, &o);
         break;
     case EC_BLOCK:
-        ec__march(fr, &ray, 0, mf | EC__M_BLOCKS, &o);
+        ec__march(fr, &ray, 0, EC__M_BLOCKS, &o);
+        break;
+    case EC_DISTANCE:
+        ec__march(fr, &ray, 0, EC__M_DIST, &o);
         break;
     case EC_IDEAL:
         if (job->pass == 0) {
@@ -403,9 +423,9 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         }
         if (fr->kfirst[i] < 0) {
             /* nothing non-empty: no sample to take */
-            ec__march(fr, &ray, ray.k_out, mf, &o);
+            ec__march(fr, &ray, ray.k_out, 0, &o);
         } else {
-            ec__march(fr, &ray, fr->kfirst[i], mf, &o);
+            ec__march(fr, &ray, fr->kfirst[i], 0, &o);
         }
         break;
     case EC_PROGRESSIVE_PAPER: {
@@ -418,7 +438,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             }
             if (n > 0) k0 = ec__first_k_at_or_after(fr, de);
         }
-        ec__march(fr, &ray, k0, mf | EC__M_BLOCKS | EC__M_DBLOCK, &o);
+        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_DBLOCK, &o);
         fr->dv[i] = o.k_first < 0 ? INFINITY
                     : ec__sample_t(fr, o.k_first > 0 ? o.k_first - 1 : 0);
         fr->db[i] = o.k_dblock < 0 ? INFINITY
@@ -432,8 +452,10 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             const double kv = 1.0 - fr->eta, kb = kv * fr->leaf;
             for (q = 0; q < n; q++) {
                 size_t j = (size_t)ny[q] * fr->w + nx[q];
-                double ru = sep_rate(fr, ray.d, fr->dirs + 3 * j);
-                double lv = kv / ru, lb = kb / ru;
+                /* a relative rounding of 2^-52 in the lengths is far
+                 * inside the slack eta (ALGORITHM.md) */
+                double iru = 1.0 / sep_rate(fr, ray.d, fr->dirs + 3 * j);
+                double lv = kv * iru, lb = kb * iru;
                 if ((double)fr->dv[j] < lv) lv = fr->dv[j];
                 if ((double)fr->db[j] < lb) lb = fr->db[j];
                 if (lv > L) L = lv;
@@ -455,7 +477,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             if (dv > L) L = dv;
         }
         if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
-        ec__march(fr, &ray, k0, mf | EC__M_BLOCKS | EC__M_CELLS, &o);
+        ec__march(fr, &ray, k0, EC__M_BLOCKS, &o);
         break;
     }
     }
@@ -514,7 +536,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     int a, c;
     s = ec__camera_setup(&fr->cam, cam, r->w, r->h, &why);
     if (s != EC_OK) return R_FAIL(r, s, "%s", why);
-    if (st->method < EC_BRUTE || st->method > EC_PROGRESSIVE)
+    if (st->method < EC_BRUTE || st->method >= EC_N_METHODS)
         return R_FAIL(r, EC_EINVAL, "settings: unknown method %d",
                       (int)st->method);
     if (!(r->methods & EC_METHOD_BIT(st->method)))
@@ -574,6 +596,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     if (st->max_level < -1)
         return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
                       (int)st->max_level);
+    for (a = 0; a < 3; a++) fr->inv_s[a] = 1.0 / (double)v->s[a];
     fr->s_min = v->s[0];
     if (v->s[1] < fr->s_min) fr->s_min = v->s[1];
     if (v->s[2] < fr->s_min) fr->s_min = v->s[2];
@@ -634,6 +657,7 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     fr->db = r->db;
     fr->dirs = r->dirs;
     fr->kfirst = r->kfirst;
+    fr->dist = r->dist.d;
     lref = r->tf_lref > 0.0f ? (double)r->tf_lref : (double)fr->s_min;
     prepare_tf(r, dt, lref);
     /* Corridors need the float rounding of sample positions, at most
@@ -726,6 +750,14 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
     fs.struct_size = sizeof fs;
     fs.isa = r->fr.isa;
     fs.classify_ms = r->classify_ms;
+    fs.distance_bytes = (uint64_t)r->dist.bytes;
+    if (st.method == EC_DISTANCE && !r->dist_valid) {
+        /* lazily, at the first distance frame after a reclassification */
+        double t0 = ec__now_ms();
+        ec__dist_build(r->pyr, &r->cls, &r->dist, r->pool);
+        r->dist_valid = 1;
+        fs.distance_ms = positive_ms(ec__now_ms() - t0);
+    }
     progressive = st.method == EC_PROGRESSIVE ||
                   st.method == EC_PROGRESSIVE_PAPER;
     n_levels = 1;
