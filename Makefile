@@ -6,6 +6,8 @@
 #   make bench           benchmark suite (bench/run.sh): CSV, summary.md and
 #                        plots in bench/results; BENCH_QUICK=1 for a short run
 #   make bench-deps      install python3-matplotlib for the plots (root)
+#   make trade           speed/accuracy trade-off of the settings (a few
+#                        minutes): bench/results/trade.{csv,md}, trade_*.png
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 (default: detected),
@@ -108,7 +110,7 @@ BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
         gates nothreads nosimd headers fuzz \
-        demo bench bench-deps deps install install-pc install-static install-shared \
+        demo bench bench-deps trade trade-deps deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
 all: features lib examples
@@ -250,6 +252,11 @@ fuzz:
 bench: $(BENCHES) $(TOOLS)
 	CC="$(CC)" BENCH_CFLAGS="$(OPT) $(CFLAGS)" BENCH_QUICK="$(BENCH_QUICK)" \
 	    sh bench/run.sh $(O)
+
+trade: $(O)/bench/trade $(TOOLS)
+	sh bench/trade.sh $(O) $(TRADE_ARGS)
+
+trade-deps: bench-deps
 
 bench-deps:
 	@if python3 -c "import matplotlib" >/dev/null 2>&1 || \

@@ -13,6 +13,12 @@
  * and "t_k >= L" each hold on an interval of k. Jumps use that: a float
  * estimate of the box exit is checked by evaluating the cell of the last
  * skipped sample, and corrected by bisection if it is outside the box.
+ *
+ * Nearest interpolation has its own scalar kernels; double precision uses
+ * the scalar float kernels to decide emptiness and composites in double.
+ * Without an RGBA output only opacity is composited (EC__M_ALPHA); without
+ * any opacity output (EC__M_FIRST) a ray stops at its first non-empty
+ * sample.
  */
 #include "render_internal.h"
 
@@ -35,11 +41,33 @@ static inline float spec_pow(float c, float e)
     return ec_powf(c, e);
 }
 
+/* SPEC 4 lighting from a gradient g (world units). */
+EC_INLINE void light_f(const ec__shade *sh, const float g[3], const float d[3],
+                       float t, const float rgb[3], float out[3])
+{
+    float gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2], c, f;
+    int a;
+    if (gg > 0.0f) {
+        float gl = ec_sqrtf(gg), spec;
+        c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
+        f = sh->ka + sh->kd * c;
+        spec = sh->ks * spec_pow(c, sh->shininess);
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
+    } else {
+        f = sh->ka + sh->kd;
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
+    }
+    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+        float att = 1.0f / (1.0f + sh->k1 * t + sh->k2 * t * t);
+        for (a = 0; a < 3; a++) out[a] *= att;
+    }
+}
+
 EC_INLINE void shade_ty(const ec_volume *v, int32_t type, const ec__shade *sh,
                         const float u[3], const float d[3], float t,
                         const float rgb[3], float out[3])
 {
-    float g[3], gg, c, f;
+    float g[3];
     int a;
     if (!sh->on) {
         out[0] = rgb[0];
@@ -59,21 +87,7 @@ EC_INLINE void shade_ty(const ec_volume *v, int32_t type, const ec__shade *sh,
         g[a] = (ec__sample_ty(v, type, p[0], p[1], p[2]) -
                 ec__sample_ty(v, type, q[0], q[1], q[2])) / (2.0f * v->s[a]);
     }
-    gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-    if (gg > 0.0f) {
-        float gl = ec_sqrtf(gg), spec;
-        c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
-        f = sh->ka + sh->kd * c;
-        spec = sh->ks * spec_pow(c, sh->shininess);
-        for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
-    } else {
-        f = sh->ka + sh->kd;
-        for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
-    }
-    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
-        float att = 1.0f / (1.0f + sh->k1 * t + sh->k2 * t * t);
-        for (a = 0; a < 3; a++) out[a] *= att;
-    }
+    light_f(sh, g, d, t, rgb, out);
 }
 
 void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
@@ -379,6 +393,193 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
     }
 }
 
+/* --------------------------------------------- scalar reference path */
+
+/* Helpers of the settings the SIMD kernels do not cover: nearest
+ * interpolation (its own scalar kernels) and double precision (the double
+ * branch of ec__march). Positions, cells, jumps and the emptiness test are
+ * the float ones, so classification and skipping stay exact
+ * (docs/SPEC-NOTES.md). */
+
+EC_INLINE float voxel_ty(const ec_volume *v, int32_t type, int32_t i,
+                         int32_t j, int32_t k)
+{
+    const unsigned char *p = v->data + (size_t)i * v->elem +
+                             (size_t)j * v->row + (size_t)k * v->slice;
+    switch (type) {
+    case EC_U8: return (float)*p;
+    case EC_U16: { uint16_t x; ec_memcpy(&x, p, 2); return (float)x; }
+    case EC_I16: { int16_t x; ec_memcpy(&x, p, 2); return (float)x; }
+    default: { float x; ec_memcpy(&x, p, 4); return x; }
+    }
+}
+
+/* Nearest voxel along one axis, 0 <= u <= n-1: floor(u) + 1 when the
+ * fraction u - floor(u) (exact in float) is >= 1/2, else floor(u); ties
+ * go up. The index is a corner of the sample's cell on that axis. */
+static inline int32_t nearest_index(float u, int32_t n)
+{
+    int32_t i = (int32_t)u;       /* u >= 0: truncation is floor */
+    if (u - (float)i >= 0.5f) i++;
+    return i > n - 1 ? n - 1 : i;
+}
+
+static inline void nearest_voxel(const ec_volume *v, const float u[3],
+                                 int32_t q[3])
+{
+    q[0] = nearest_index(u[0], v->n[0]);
+    q[1] = nearest_index(u[1], v->n[1]);
+    q[2] = nearest_index(u[2], v->n[2]);
+}
+
+EC_INLINE float nearest_ty(const ec_volume *v, int32_t type, const float u[3])
+{
+    int32_t q[3];
+    nearest_voxel(v, u, q);
+    return voxel_ty(v, type, q[0], q[1], q[2]);
+}
+
+/* Gradient of the nearest-neighbour field: central differences on the
+ * voxel grid at the nearest voxel, neighbours clamped into the volume,
+ * over 2 * spacing (SPEC 4's formula on the voxel lattice). lo[a], hi[a]
+ * get the two voxel values of axis a. */
+EC_INLINE void nearest_pairs(const ec_volume *v, int32_t type,
+                             const float u[3], float lo[3], float hi[3])
+{
+    int32_t q[3];
+    int a;
+    nearest_voxel(v, u, q);
+    for (a = 0; a < 3; a++) {
+        int32_t p1[3], p0[3];
+        p1[0] = p0[0] = q[0];
+        p1[1] = p0[1] = q[1];
+        p1[2] = p0[2] = q[2];
+        if (p1[a] < v->n[a] - 1) p1[a]++;
+        if (p0[a] > 0) p0[a]--;
+        hi[a] = voxel_ty(v, type, p1[0], p1[1], p1[2]);
+        lo[a] = voxel_ty(v, type, p0[0], p0[1], p0[2]);
+    }
+}
+
+EC_INLINE void grad_nearest_f(const ec_volume *v, int32_t type,
+                              const float u[3], float g[3])
+{
+    float lo[3], hi[3];
+    int a;
+    nearest_pairs(v, type, u, lo, hi);
+    for (a = 0; a < 3; a++) g[a] = (hi[a] - lo[a]) / (2.0f * v->s[a]);
+}
+
+EC_INLINE void grad_nearest_d(const ec_volume *v, int32_t type,
+                              const float u[3], double g[3])
+{
+    float lo[3], hi[3];
+    int a;
+    nearest_pairs(v, type, u, lo, hi);
+    for (a = 0; a < 3; a++)
+        g[a] = ((double)hi[a] - (double)lo[a]) / (2.0 * (double)v->s[a]);
+}
+
+/* Trilinear value in double at a domain point (the corners are floats and
+ * the fractions u - i0 exact, so only the lerps differ from float). */
+EC_INLINE double trilinear_d(const ec_volume *v, int32_t type,
+                             const double u[3])
+{
+    int32_t i[3];
+    double f[3], x00, x10, x01, x11, y0, y1;
+    float c[8];
+    int a;
+    for (a = 0; a < 3; a++) {
+        int32_t ii = (int32_t)u[a];
+        if (ii > v->n[a] - 2) ii = v->n[a] - 2;
+        i[a] = ii;
+        f[a] = u[a] - (double)ii;
+    }
+    ec__corners_ty(v, type, i[0], i[1], i[2], c);
+    x00 = EC__LERP((double)c[0], (double)c[1], f[0]);
+    x10 = EC__LERP((double)c[2], (double)c[3], f[0]);
+    x01 = EC__LERP((double)c[4], (double)c[5], f[0]);
+    x11 = EC__LERP((double)c[6], (double)c[7], f[0]);
+    y0 = EC__LERP(x00, x10, f[1]);
+    y1 = EC__LERP(x01, x11, f[1]);
+    return EC__LERP(y0, y1, f[2]);
+}
+
+/* SPEC 4 central differences of the trilinear field, in double. */
+EC_INLINE void grad_trilinear_d(const ec_volume *v, int32_t type,
+                                const float u[3], double g[3])
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        double p[3], q[3], hi = (double)(v->n[a] - 1);
+        p[0] = q[0] = u[0];
+        p[1] = q[1] = u[1];
+        p[2] = q[2] = u[2];
+        p[a] = (double)u[a] + 1.0;
+        q[a] = (double)u[a] - 1.0;
+        if (p[a] > hi) p[a] = hi;
+        if (q[a] < 0.0) q[a] = 0.0;
+        g[a] = (trilinear_d(v, type, p) - trilinear_d(v, type, q)) /
+               (2.0 * (double)v->s[a]);
+    }
+}
+
+/* SPEC 2 lookup in double: x = (v - lo) * (M-1)/(hi-lo), weights and
+ * interpolation in double over the float corrected table. */
+static inline void tf_eval_d(const ec__frame *fr, double val, double out[4])
+{
+    const ec__tfmap *t = &fr->tf;
+    double x = (val - (double)t->lo) * fr->tf_scale_d, w;
+    int32_t mi;
+    const float *e0, *e1;
+    int c;
+    if (!(x > 0.0)) x = 0.0;
+    if (x > (double)t->xmax) x = (double)t->xmax;
+    mi = (int32_t)x;
+    if (mi > t->m - 2) mi = t->m - 2;
+    w = x - (double)mi;
+    e0 = t->table + 4 * (size_t)mi;
+    e1 = e0 + 4;
+    for (c = 0; c < 4; c++)
+        out[c] = (1.0 - w) * (double)e0[c] + w * (double)e1[c];
+}
+
+static inline double spec_pow_d(double c, float e)
+{
+    if (e == (float)(int32_t)e && e <= 256.0f) {
+        int32_t n = (int32_t)e;
+        double r = 1.0, b = c;
+        while (n) {
+            if (n & 1) r *= b;
+            n >>= 1;
+            if (n) b *= b;
+        }
+        return r;
+    }
+    return pow(c, (double)e);
+}
+
+/* SPEC 4 lighting in double. */
+static void light_d(const ec__shade *sh, const double g[3], const float d[3],
+                    double t, const double rgb[3], double out[3])
+{
+    double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2], f;
+    int a;
+    if (gg > 0.0) {
+        double c = fabs(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / sqrt(gg);
+        double spec = (double)sh->ks * spec_pow_d(c, sh->shininess);
+        f = (double)sh->ka + (double)sh->kd * c;
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
+    } else {
+        f = (double)sh->ka + (double)sh->kd;
+        for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
+    }
+    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+        double att = 1.0 / (1.0 + (double)sh->k1 * t + (double)sh->k2 * t * t);
+        for (a = 0; a < 3; a++) out[a] *= att;
+    }
+}
+
 /* Sample k lies in cell c with distance-map value D >= 1: every cell of
  * the cube of chessboard radius D - 1 around c is transparent (distance.c).
  * Jump past that cube, clipped to the cell grid (samples lie in the grid).
@@ -465,6 +666,136 @@ const ec__kern *ec__kern_scalar(int32_t type)
     return &kern_scalar[type - EC_U8];
 }
 
+/* Nearest interpolation: the value of the nearest voxel, its TF lookup,
+ * and shading from the voxel-lattice gradient (grad_nearest_f). */
+EC_INLINE uint32_t sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
+                                     int32_t k0, int32_t n, float *val,
+                                     float *alpha, const int32_t type)
+{
+    int32_t i;
+    uint32_t mask = 0;
+    for (i = 0; i < n; i++) {
+        float t = ec__sample_t(fr, k0 + i), u[3], c4[4];
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
+        val[i] = nearest_ty(fr->vol, type, u);
+        ec__tf_eval(&fr->tf, val[i], c4);
+        alpha[i] = c4[3];
+        if (c4[3] != 0.0f) mask |= 1u << i;
+    }
+    return mask;
+}
+
+EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__ray *r,
+                                int32_t k0, int32_t m, const int32_t *lane,
+                                const float *val, float *rgb,
+                                const int32_t type)
+{
+    int32_t j;
+    for (j = 0; j < m; j++) {
+        float t = ec__sample_t(fr, k0 + lane[j]), u[3], c4[4], o[3];
+        ec__tf_eval(&fr->tf, val[lane[j]], c4);
+        if (fr->shade.on) {
+            float g[3];
+            u[0] = coord(r, 0, t);
+            u[1] = coord(r, 1, t);
+            u[2] = coord(r, 2, t);
+            grad_nearest_f(fr->vol, type, u, g);
+            light_f(&fr->shade, g, r->d, t, c4, o);
+        } else {
+            o[0] = c4[0];
+            o[1] = c4[1];
+            o[2] = c4[2];
+        }
+        rgb[j] = o[0];
+        rgb[EC__BATCH + j] = o[1];
+        rgb[2 * EC__BATCH + j] = o[2];
+    }
+}
+
+#define EC__NEAREST_KERN(name, type)                                       \
+    static uint32_t sample_n_##name(const ec__frame *fr,                 \
+                                    const ec__ray *r, int32_t k0,          \
+                                    int32_t n, float *val, float *alpha)   \
+    {                                                                      \
+        return sample_nearest_ty(fr, r, k0, n, val, alpha, type);          \
+    }                                                                      \
+    static void shade_n_##name(const ec__frame *fr, const ec__ray *r,      \
+                               int32_t k0, int32_t m, const int32_t *lane, \
+                               const float *val, float *rgb)               \
+    {                                                                      \
+        shade_nearest_ty(fr, r, k0, m, lane, val, rgb, type);              \
+    }
+EC__NEAREST_KERN(u8, EC_U8)
+EC__NEAREST_KERN(u16, EC_U16)
+EC__NEAREST_KERN(i16, EC_I16)
+EC__NEAREST_KERN(f32, EC_F32)
+#undef EC__NEAREST_KERN
+
+static const ec__kern kern_nearest[4] = {
+    {sample_n_u8, shade_n_u8},
+    {sample_n_u16, shade_n_u16},
+    {sample_n_i16, shade_n_i16},
+    {sample_n_f32, shade_n_f32}
+};
+
+const ec__kern *ec__kern_nearest(int32_t type)
+{
+    return &kern_nearest[type - EC_U8];
+}
+
+/* Double precision (docs/SPEC-NOTES.md): the m non-empty samples k0 +
+ * lane[j] of a batch (emptiness as float decided it) composited into
+ * accd in order, each with its value, TF lookup and shading in double;
+ * returns the lane index at which early termination stops the ray, or
+ * m. */
+static int32_t composite_double(const ec__frame *fr, const ec__ray *r,
+                                int32_t k0, int32_t m, const int32_t *lane,
+                                const float *val, unsigned flags,
+                                double accd[4])
+{
+    const ec_volume *v = fr->vol;
+    const int nearest = fr->interp == EC_INTERP_NEAREST;
+    int32_t j;
+    for (j = 0; j < m; j++) {
+        float t = ec__sample_t(fr, k0 + lane[j]), u[3];
+        double c[4], w;
+        u[0] = coord(r, 0, t);
+        u[1] = coord(r, 1, t);
+        u[2] = coord(r, 2, t);
+        if (nearest) {
+            tf_eval_d(fr, (double)val[lane[j]], c);
+        } else {
+            double ud[3];
+            ud[0] = u[0];
+            ud[1] = u[1];
+            ud[2] = u[2];
+            tf_eval_d(fr, trilinear_d(v, v->type, ud), c);
+        }
+        w = (1.0 - accd[3]) * c[3];
+        if (!(flags & EC__M_ALPHA)) {
+            double rgb[3];
+            if (fr->shade.on) {
+                double g[3];
+                if (nearest) grad_nearest_d(v, v->type, u, g);
+                else grad_trilinear_d(v, v->type, u, g);
+                light_d(&fr->shade, g, r->d, (double)t, c, rgb);
+            } else {
+                rgb[0] = c[0];
+                rgb[1] = c[1];
+                rgb[2] = c[2];
+            }
+            accd[0] += w * rgb[0];
+            accd[1] += w * rgb[1];
+            accd[2] += w * rgb[2];
+        }
+        accd[3] += w;
+        if (accd[3] >= fr->a_stop_d) return j;
+    }
+    return m;
+}
+
 const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
 {
 #if EC_HAVE_SIMD
@@ -516,8 +847,10 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     int32_t k = k_start > r->k_in ? k_start : r->k_in;
     const int32_t k_out = r->k_out;
     float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    double accd[4] = {0.0, 0.0, 0.0, 0.0};
     uint32_t samples = 0;
 
+    flags |= fr->mflags;
     o->z = INFINITY;
     o->s = INFINITY;
     o->k_first = -1;
@@ -591,11 +924,13 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             o->z = ec__sample_t(fr, o->k_first);
             if (flags & EC__M_FIRST) {
                 samples += (uint32_t)lane[0] + 1u;
-                o->k_stop = o->k_first;
+                o->k_stop = o->k_first + 1;
                 break;
             }
         }
-        {
+        if (fr->precision == EC_PRECISION_DOUBLE) {
+            j = composite_double(fr, r, k, m, lane, val, flags, accd);
+        } else {
             /* opacity alone decides where the ray stops (the same
              * operations as ec__composite), so only the samples up to
              * there are shaded */
@@ -624,6 +959,12 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         }
         samples += (uint32_t)n;
         k += n;
+    }
+    if (fr->precision == EC_PRECISION_DOUBLE) {
+        acc[0] = (float)accd[0];
+        acc[1] = (float)accd[1];
+        acc[2] = (float)accd[2];
+        acc[3] = (float)accd[3];
     }
     o->rgba[0] = acc[0];
     o->rgba[1] = acc[1];

@@ -102,6 +102,8 @@ typedef struct ec__kern {
  * the 32-bit range of the gathers. */
 const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v);
 const ec__kern *ec__kern_scalar(int32_t type);
+/* Scalar kernels of nearest interpolation (EC_INTERP_NEAREST). */
+const ec__kern *ec__kern_nearest(int32_t type);
 #if EC_HAVE_SIMD
 const ec__kern *ec__kern_sse41(int32_t type);
 const ec__kern *ec__kern_avx2(int32_t type);
@@ -122,6 +124,15 @@ typedef struct ec__frame {
                               (past the domain or past t_max) */
     int32_t k_tmax;        /* last sample index with t_k <= t_max */
     float a_stop;          /* 1 - eps */
+    double a_stop_d;       /* 1 - eps in double (EC_PRECISION_DOUBLE) */
+    int32_t interp;        /* EC_INTERP_* */
+    int32_t precision;     /* EC_PRECISION_*: double composites in
+                              ec__march's double branch */
+    unsigned mflags;       /* added to every march: EC__M_ALPHA without an
+                              RGBA output, and EC__M_FIRST too when no
+                              opacity is wanted (rays stop at their first
+                              non-empty sample) */
+    double tf_scale_d;     /* (M-1)/(hi-lo) in double (double precision) */
     float s_min;
     double inv_s[3];       /* 1 / spacing, for the corridor separation rate */
     int32_t method;
@@ -136,6 +147,7 @@ typedef struct ec__frame {
     double t_far;          /* no in-domain point is farther from the eye */
     int32_t w, h;
     float *rgba, *z, *s;   /* outputs (NULL if not requested) */
+    float *alpha;
     float *dv, *db;        /* per pixel: corridor lengths, or the paper's
                               voxel-/block-wise depths */
     float *dirs;           /* progressive: unit direction of each cast ray
@@ -174,7 +186,8 @@ typedef struct ec__ray_out {
 enum {
     EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
     EC__M_CELLS = 2,       /* jump over transparent cells */
-    EC__M_FIRST = 4,       /* stop at the first non-empty sample */
+    EC__M_FIRST = 4,       /* stop at the first non-empty sample (k_stop
+                              is the sample after it) */
     EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */
     EC__M_ALPHA = 16,      /* opacity only: no colour, no shading */
     EC__M_DIST = 32        /* jump by the distance map (distance) */
