@@ -4,6 +4,7 @@
 #   make sanitize        the test suite under ASan+UBSan, then TSan
 #   make demo            phantoms + progressive fly-through of the bronchus
 #   make bench           benchmarks
+#   make bench-vtk       peer benchmark against VTK's CPU ray caster
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 (default: detected),
@@ -219,6 +220,13 @@ demo: all
 
 deps:
 	sh .ci/deps.sh
+
+# Peer benchmark against VTK's CPU ray caster (docs/BENCH-VTK.md): installs
+# the vtk wheel into $(O)/vtk-venv (and Mesa EGL as root), then runs it.
+.PHONY: bench-vtk
+bench-vtk: $(TOOLS)
+	sh bench/vtk_setup.sh $(O)
+	sh bench/vtk_peer.sh $(O)
 
 install: install-pc install-static install-shared install-includes
 
