@@ -55,6 +55,7 @@ FOV = 90.0          # vertical view angle (degrees)
 WARMUP = 2          # untimed VTK renders before the timed frames
 KA, KD, KS, SHININESS = 0.2, 0.8, 0.2, 20.0   # SPEC 4 defaults
 NEAR_MM = 0.01      # VTK near clipping plane: rays start this close to the eye
+OURS_ISA = set()    # sampling ISAs endocast-render reported in --stats
 TIMERS = ("vtk_time_to_draw", "vtk_render_wall", "endocast_progressive",
           "endocast_brute")
 
@@ -340,6 +341,7 @@ def run_ours(tool, scene, method, threads, n_frames, shade, tmpdir):
                                                 r.stderr.strip()))
     with open(stats) as f:
         js = json.load(f)
+    OURS_ISA.add(js.get("isa", "unknown"))
     return [fr["ms"] for fr in js["frames"]], [fr["samples"] for fr in js["frames"]]
 
 
@@ -614,7 +616,8 @@ def write_md(path, args, table, imgs, skipped, ver, gl, threads):
     L.append("- OS: %s; Python %s, numpy %s" % (mi["os"], mi["python"], np.__version__))
     L.append("- VTK %s (PyPI wheel), offscreen window: %s"
              % (vtkVersion.GetVTKVersion(), gl))
-    L.append("- %s" % ver)
+    L.append("- %s, sampling ISA %s (`--isa auto`)"
+             % (ver, ", ".join(sorted(OURS_ISA)) or "unknown"))
     L.append("")
     L.append("## Settings (both renderers)")
     L.append("")
