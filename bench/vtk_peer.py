@@ -465,6 +465,8 @@ def main():
     ver = subprocess.run([tool, "--version"], stdout=subprocess.PIPE,
                          universal_newlines=True).stdout.strip()
 
+    load_start = os.getloadavg() if hasattr(os, "getloadavg") else None
+    t_start = time.time()
     rows, table, notes_img, skipped = [], [], [], []
     gl = None
     with tempfile.TemporaryDirectory(prefix="ec_vtk_") as tmp:
@@ -577,8 +579,13 @@ def main():
             del vs
 
     write_csv(os.path.join(args.out, "vtk.csv"), rows)
+    load_end = os.getloadavg() if hasattr(os, "getloadavg") else None
+    load = None
+    if load_start and load_end:
+        load = "1-minute load average %.1f at the start, %.1f at the end; run time %.0f s" % (
+            load_start[0], load_end[0], time.time() - t_start)
     write_md(os.path.join(args.out, "vtk.md"), args, table, notes_img, skipped, ver,
-             gl or "not used", threads)
+             gl or "not used", threads, load)
     print("VTK peer: wrote %s/vtk.csv, %s/vtk.md" % (args.out, args.out))
     return 0
 
@@ -597,7 +604,7 @@ def fmt(s):
     return "%.1f [%.1f-%.1f]" % (s["median"], s["q1"], s["q3"])
 
 
-def write_md(path, args, table, imgs, skipped, ver, gl, threads):
+def write_md(path, args, table, imgs, skipped, ver, gl, threads, load):
     mi = machine_info()
     L = []
     L.append("# endocast vs VTK vtkFixedPointVolumeRayCastMapper")
@@ -613,6 +620,8 @@ def write_md(path, args, table, imgs, skipped, ver, gl, threads):
     L.append("- CPU: %s, %s logical cores (shared with other jobs: absolute times "
              "are noisy, the ratios are measured side by side in one run)"
              % (mi["cpu"], mi["cores"]))
+    if load:
+        L.append("- machine load during the run: %s" % load)
     L.append("- OS: %s; Python %s, numpy %s" % (mi["os"], mi["python"], np.__version__))
     L.append("- VTK %s (PyPI wheel), offscreen window: %s"
              % (vtkVersion.GetVTKVersion(), gl))
