@@ -3,7 +3,9 @@
 #   make check           build and run the cmocka test suite
 #   make sanitize        the test suite under ASan+UBSan, then TSan
 #   make demo            phantoms + progressive fly-through of the bronchus
-#   make bench           benchmarks
+#   make bench           benchmark suite (bench/run.sh): CSV, summary.md and
+#                        plots in bench/results; BENCH_QUICK=1 for a short run
+#   make bench-deps      install python3-matplotlib for the plots (root)
 #   make bench-vtk       peer benchmark against VTK's CPU ray caster
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
@@ -87,7 +89,7 @@ SIMD_SRC :=
 endif
 
 CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
-            src/classify.c src/march.c src/render.c src/sched.c src/cpu.c \
+            src/classify.c src/distance.c src/march.c src/render.c src/sched.c src/cpu.c \
             $(SIMD_SRC)
 IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c
 LIB_SRC := $(CORE_SRC) $(IO_SRC)
@@ -103,11 +105,11 @@ TOOLS := $(O)/endocast-render $(O)/endocast-phantom
 TEST_SRC := $(wildcard tests/test_*.c)
 TESTS := $(TEST_SRC:tests/%.c=$(O)/tests/%)
 BENCH_SRC := $(wildcard bench/bench_*.c)
-BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
+BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
-        gates nothreads headers fuzz \
-        demo bench deps install install-pc install-static install-shared \
+        gates nothreads nosimd headers fuzz \
+        demo bench bench-deps deps install install-pc install-static install-shared \
         install-includes uninstall clean features symbols
 
 all: features lib examples
@@ -191,10 +193,12 @@ endif
 
 # Sanitizer builds live in their own build directories.
 SAN_COMMON := OPT="-O1 -g -fno-omit-frame-pointer" WERROR=$(WERROR)
+# float-cast-overflow and float-divide-by-zero are not part of "undefined".
+ASAN_FLAGS := -fsanitize=address,undefined,float-cast-overflow,float-divide-by-zero
 check-asan:
 	$(MAKE) O=$(O)-asan $(SAN_COMMON) \
-	    CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all" \
-	    LDFLAGS="-fsanitize=address,undefined" SKIP_CTYPES=1 check
+	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all" \
+	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 check
 check-ubsan: check-asan
 check-tsan:
 	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
@@ -204,7 +208,16 @@ sanitize: check-asan check-tsan
 
 # Release gates: only ec_* exported; a no-threads build has no pthread
 # symbols; the public headers compile as C99 -pedantic and as C++.
-gates: symbols nothreads headers
+gates: symbols nothreads nosimd headers
+
+# The portable build: SIMD kernels switched off, the whole suite must pass
+# (EC_LOSSLESS_CASES keeps it short; the default build runs the full set).
+nosimd:
+	$(MAKE) O=$(O)-nosimd SIMD=0 WERROR=$(WERROR) SKIP_CTYPES=1 \
+	    EC_LOSSLESS_CASES=$${EC_LOSSLESS_CASES:-500} check
+	@if nm $(O)-nosimd/libendocast.a | grep -q 'avx2_\|sse41_'; then \
+	    echo "nosimd: SIMD=0 build contains SIMD kernels"; exit 1; fi
+	@echo "nosimd: SIMD=0 build passes the suite with the scalar path only"
 
 nothreads:
 	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 \
@@ -236,8 +249,19 @@ fuzz:
 	$(O)/fuzz/fuzz_nrrd -max_total_time=$(FUZZ_SECONDS) -max_len=4096 $(O)/fuzz/corpus
 
 bench: $(BENCHES) $(TOOLS)
-	sh bench/run.sh $(O)
+	CC="$(CC)" BENCH_CFLAGS="$(OPT) $(CFLAGS)" BENCH_QUICK="$(BENCH_QUICK)" \
+	    sh bench/run.sh $(O)
 
+bench-deps:
+	@if python3 -c "import matplotlib" >/dev/null 2>&1 || \
+	    /usr/bin/python3 -c "import matplotlib" >/dev/null 2>&1; then \
+	    echo "bench-deps: matplotlib present"; else \
+	    DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	        --no-install-recommends python3-matplotlib; fi
+
+# Any bench/NAME.c builds into $(O)/bench/NAME, linked with the static
+# library so that it can reach the internal ec__ functions.
 $(O)/bench/%: bench/%.c $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \

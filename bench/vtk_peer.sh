@@ -4,9 +4,17 @@
 # of bench/vtk_setup.sh (BUILD_DIR/vtk-venv) when it is there, else python3.
 # Prints "VTK peer: skipped (...)" and exits 0 when vtk cannot be imported or
 # no offscreen OpenGL window can be made (docs/BENCH-VTK.md).
-# Usage: sh bench/vtk_peer.sh BUILD_DIR [extra bench/vtk_peer.py options]
+# Usage: sh bench/vtk_peer.sh BUILD_DIR [OUT_DIR] [extra bench/vtk_peer.py options]
+# OUT_DIR defaults to bench/results; BENCH_QUICK=1 renders 6 frames, 1 round.
 B=${1:-build}
 [ $# -gt 0 ] && shift
+OUT=bench/results
+case "$1" in
+    ""|-*) ;;
+    *) OUT=$1; shift ;;
+esac
+QUICK=""
+[ "${BENCH_QUICK:-0}" = 1 ] && QUICK="--frames 6 --rounds 1"
 PY=python3
 [ -x "$B/vtk-venv/bin/python" ] && PY="$B/vtk-venv/bin/python"
 if ! command -v "$PY" >/dev/null 2>&1; then
@@ -26,4 +34,5 @@ if ! why=$(sh -c '"$0" bench/vtk_peer.py --probe' "$PY" 2>&1); then
     exit 0
 fi
 echo "VTK peer: $PY, $why"
-exec "$PY" bench/vtk_peer.py --build "$B" "$@"
+# shellcheck disable=SC2086  # QUICK is a list of words
+exec "$PY" bench/vtk_peer.py --build "$B" --out "$OUT" $QUICK "$@"

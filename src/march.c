@@ -379,20 +379,41 @@ static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
     }
 }
 
+/* Sample k lies in cell c with distance-map value D >= 1: every cell of
+ * the cube of chessboard radius D - 1 around c is transparent (distance.c).
+ * Jump past that cube, clipped to the cell grid (samples lie in the grid).
+ * D = 1 gives the box of the cell itself: one verified jump instead of
+ * interpolating the two or three (empty) samples a ray has in a cell
+ * (docs/ALGORITHM.md section 7). */
+static int32_t jump_dist(const ec__frame *fr, const ec__ray *r, int32_t k,
+                         const int32_t c[3], int32_t D)
+{
+    int32_t b0[3], b1[3];
+    int a;
+    for (a = 0; a < 3; a++) {
+        b0[a] = c[a] - (D - 1) > 0 ? c[a] - (D - 1) : 0;
+        b1[a] = c[a] + (D - 1) < fr->nc[a] - 1 ? c[a] + (D - 1) : fr->nc[a] - 1;
+    }
+    return jump_box(fr, r, k, b0, b1);
+}
+
 /* ----------------------------------------------------- scalar kernels */
 
-EC_INLINE void sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
-                                int32_t k0, int32_t n, float *val,
-                                float *alpha, const int32_t type)
+EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
+                                    int32_t k0, int32_t n, float *val,
+                                    float *alpha, const int32_t type)
 {
     int32_t i;
+    uint32_t mask = 0;
     for (i = 0; i < n; i++) {
         float t = ec__sample_t(fr, k0 + i), c4[4];
         float x = coord(r, 0, t), y = coord(r, 1, t), z = coord(r, 2, t);
         val[i] = ec__sample_ty(fr->vol, type, x, y, z);
         ec__tf_eval(&fr->tf, val[i], c4);
         alpha[i] = c4[3];
+        if (c4[3] != 0.0f) mask |= 1u << i;
     }
+    return mask;
 }
 
 EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
@@ -414,11 +435,11 @@ EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
 }
 
 #define EC__SCALAR_KERN(name, type)                                        \
-    static void sample_##name(const ec__frame *fr, const ec__ray *r,       \
-                              int32_t k0, int32_t n, float *val,           \
-                              float *alpha)                                \
+    static uint32_t sample_##name(const ec__frame *fr, const ec__ray *r,   \
+                                  int32_t k0, int32_t n, float *val,       \
+                                  float *alpha)                            \
     {                                                                      \
-        sample_scalar_ty(fr, r, k0, n, val, alpha, type);                  \
+        return sample_scalar_ty(fr, r, k0, n, val, alpha, type);           \
     }                                                                      \
     static void shade_##name(const ec__frame *fr, const ec__ray *r,        \
                              int32_t k0, int32_t m, const int32_t *lane,   \
@@ -463,6 +484,18 @@ const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
 
 /* -------------------------------------------------------------- march */
 
+/* Index of the lowest set bit of x != 0. */
+static inline int32_t lowest_bit(uint32_t x)
+{
+#if defined(__GNUC__)
+    return (int32_t)__builtin_ctz(x);
+#else
+    int32_t i = 0;
+    while (!(x & 1u)) x >>= 1, i++;
+    return i;
+#endif
+}
+
 /* The march: at each batch head the classification decides whether to
  * jump; otherwise the next EC__BATCH samples are evaluated together (an
  * empty sample past the head is evaluated instead of skipped, which
@@ -493,6 +526,21 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     while (k < k_out) {
         float val[EC__BATCH], alpha[EC__BATCH], rgb[3 * EC__BATCH];
         int32_t lane[EC__BATCH], n, m, i, j;
+        uint32_t mask;
+        if (flags & EC__M_DIST) {
+            /* distance map: jump from any transparent cell */
+            float t = ec__sample_t(fr, k);
+            int32_t c[3], D;
+            c[0] = ec__cell(coord(r, 0, t), fr->n[0]);
+            c[1] = ec__cell(coord(r, 1, t), fr->n[1]);
+            c[2] = ec__cell(coord(r, 2, t), fr->n[2]);
+            D = fr->dist[(size_t)c[0] + (size_t)fr->nc[0] *
+                         ((size_t)c[1] + (size_t)fr->nc[1] * (size_t)c[2])];
+            if (D) {
+                k = jump_dist(fr, r, k, c, D);
+                continue;
+            }
+        }
         if (skip) {
             const ec__class *cl = fr->cls;
             float t = ec__sample_t(fr, k);
@@ -522,12 +570,20 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         }
         if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
         n = k_out - k < EC__BATCH ? k_out - k : EC__BATCH;
-        kern->sample(fr, r, k, n, val, alpha);
-        for (m = 0, i = 0; i < n; i++)
-            if (alpha[i] != 0.0f) lane[m++] = i;
-        if (m == 0) {
+        mask = kern->sample(fr, r, k, n, val, alpha);
+        if (mask == 0) {
             samples += (uint32_t)n;
             k += n;
+            continue;
+        }
+        for (m = 0; mask; mask &= mask - 1u) lane[m++] = lowest_bit(mask);
+        if (o->k_first < 0 && lane[0] > 0 && !(flags & EC__M_FIRST)) {
+            /* start the next batch at the first non-empty sample, so that
+             * the samples a ray composites fill as few batches as they
+             * can (each shading call costs about the same for 1 lane as
+             * for all) */
+            samples += (uint32_t)lane[0];
+            k += lane[0];
             continue;
         }
         if (o->k_first < 0) {
@@ -657,12 +713,100 @@ static double dda(const ec__frame *fr, const ec__ray *r, double t0,
     }
 }
 
+/* The block walk of dda() (cubes of edge B over the padded leaf grid,
+ * flags blk_n), taking whole cubes of the AND pyramid of blk_n at once: a
+ * pyramid cube whose flag is 1 contains only leaf blocks whose flag is 1,
+ * so the walk finds the same first leaf block with flag 0, and the t at
+ * which the ray enters it comes from the same plane-crossing formula. On
+ * leaving a pyramid cube, the leaf index along the other axes is recomputed
+ * from the ray and clamped into the cube's range, which the ray cannot have
+ * left on those axes before its exit. */
+static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
+                         double cap)
+{
+    const ec__class *cl = fr->cls;
+    const double size = (double)fr->leaf;
+    const int32_t *dims = fr->pyr->nb[0], *pb = cl->pb;
+    double tin = t0, tout = cap, t, inv[3];
+    int32_t p[3], stp[3];
+    int a;
+    for (a = 0; a < 3; a++) inv[a] = r->inv_ud[a] * (double)fr->dt;
+    for (a = 0; a < 3; a++) {
+        double ue = r->ue[a], ud = r->ud[a];
+        double lo = -size, hi = ((double)dims[a] + 1.0) * size;
+        if (ud == 0.0) {
+            if (ue < lo || ue > hi) return cap;
+            continue;
+        }
+        {
+            double t1 = (lo - ue) / ud, t2 = (hi - ue) / ud;
+            if (t1 > t2) { double x = t1; t1 = t2; t2 = x; }
+            if (t1 > tin) tin = t1;
+            if (t2 < tout) tout = t2;
+        }
+    }
+    if (tin >= tout) return cap;
+    t = tin;
+    for (a = 0; a < 3; a++) {
+        double u = (double)r->ue[a] + t * (double)r->ud[a];
+        double f = floor(u / size);
+        if (f < -1.0) f = -1.0;
+        if (f > (double)dims[a]) f = (double)dims[a];
+        /* on the exit face, start in the block the ray goes into */
+        if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
+        p[a] = (int32_t)f + 1;       /* padded index */
+        stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
+    }
+    for (;;) {
+        double best = 1e300;
+        int32_t l = 0, an = -1, np;
+        if (!cl->blk_n[(size_t)p[0] + (size_t)pb[0] *
+                       ((size_t)p[1] + (size_t)pb[1] * (size_t)p[2])])
+            return t;
+        while (l + 1 < cl->nh_levels) {
+            const int32_t *d = cl->nh_dims[l + 1];
+            int32_t s1 = l + 1;
+            if (!cl->blk_nh[cl->nh_off[l + 1] + (size_t)(p[0] >> s1) +
+                            (size_t)d[0] * ((size_t)(p[1] >> s1) +
+                                            (size_t)d[1] *
+                                            (size_t)(p[2] >> s1))])
+                break;
+            l++;
+        }
+        for (a = 0; a < 3; a++) {
+            int32_t q = p[a] >> l, edge;
+            double tm;
+            if (!stp[a]) continue;
+            edge = stp[a] > 0 ? (q + 1) << l : q << l;
+            tm = ((double)(edge - 1) * size - (double)r->ue[a]) * inv[a];
+            if (tm < best) {
+                best = tm;
+                an = a;
+            }
+        }
+        if (an < 0 || best >= tout) return cap;
+        if (best > t) t = best;
+        np = stp[an] > 0 ? ((p[an] >> l) + 1) << l : ((p[an] >> l) << l) - 1;
+        if (np < 0 || np > dims[an] + 1) return cap;
+        if (l > 0)
+            for (a = 0; a < 3; a++) {
+                int32_t q0, q1;
+                double f;
+                if (a == an || !stp[a]) continue;
+                q0 = (p[a] >> l) << l;
+                q1 = q0 + (1 << l) - 1;
+                if (q1 > dims[a] + 1) q1 = dims[a] + 1;
+                f = floor(((double)r->ue[a] + t * (double)r->ud[a]) / size) + 1.0;
+                p[a] = f < (double)q0 ? q0 : (f > (double)q1 ? q1 : (int32_t)f);
+            }
+        p[an] = np;
+    }
+}
+
 void ec__corridors(const ec__frame *fr, const ec__ray *r, double t0,
                    double cap_b, double cap_v, double *dv, double *db)
 {
-    const ec__class *c = fr->cls;
-    double b = dda(fr, r, t0, cap_b, (double)fr->leaf, fr->pyr->nb[0],
-                   c->blk_n);
+    double b = dda_blocks(fr, r, t0, cap_b);
     double w = b;
     if (b < cap_v) w = dda(fr, r, b, cap_v, 1.0, fr->nc, NULL);
     *db = b;
