@@ -8,6 +8,7 @@
 #   make bench-deps      install python3-matplotlib for the plots (root)
 #   make trade           speed/accuracy trade-off of the settings (a few
 #                        minutes): bench/results/trade.{csv,md}, trade_*.png
+#   make bench-vtk       peer benchmark against VTK's CPU ray caster
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 (default: detected),
@@ -278,6 +279,13 @@ demo: all
 
 deps:
 	sh .ci/deps.sh
+
+# Peer benchmark against VTK's CPU ray caster (docs/BENCH-VTK.md): installs
+# the vtk wheel into $(O)/vtk-venv (and Mesa EGL as root), then runs it.
+.PHONY: bench-vtk
+bench-vtk: $(TOOLS)
+	sh bench/vtk_setup.sh $(O)
+	sh bench/vtk_peer.sh $(O)
 
 install: install-pc install-static install-shared install-includes
 

@@ -24,7 +24,11 @@ else
     FR=${BENCH_FRAMES:-40}; R3=${BENCH_REPS:-2}; RG=1; RS=1; RFM=8; RFR=5
 fi
 mkdir -p "$OUT" "$PH" || exit 1
-rm -f "$OUT"/*.csv "$OUT"/*.png "$OUT"/summary.md "$OUT"/log.txt
+# old results of this suite (not those of make trade or make bench-vtk)
+for f in "$OUT"/*.csv "$OUT"/*.png; do
+    case "${f##*/}" in vtk*|trade*) ;; *) rm -f "$f" ;; esac
+done
+rm -f "$OUT"/summary.md "$OUT"/log.txt
 LOG=$OUT/log.txt
 fail=0
 
@@ -102,7 +106,7 @@ else
     say "summary and plots: skipped (no python3)"
 fi
 
-if [ -f bench/vtk_peer.sh ] && py_with vtk >/dev/null; then
+if [ -f bench/vtk_peer.sh ] && { [ -x "$B/vtk-venv/bin/python" ] || py_with vtk >/dev/null; }; then
     say "== VTK peer"
     run sh bench/vtk_peer.sh "$B" "$OUT"
 else
