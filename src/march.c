@@ -975,87 +975,89 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
 
 /* ---------------------------------------------------------- corridors */
 
-/* Walks the ray through a padded grid of cubes of edge `size` (in cells),
- * cube q covering u in [q*size, (q+1)*size], q in [-1, dims], from t0 up
- * to cap; returns the t at which it first enters a cube whose flag is 0,
- * or cap if none before cap (cubes outside the padded grid count as 1). */
-static double dda(const ec__frame *fr, const ec__ray *r, double t0,
-                  double cap, double size, const int32_t dims[3],
-                  const uint8_t *bytes)
+/* Where the ray enters the padded grid of cubes of edge `size` (cells),
+ * cube q covering u in [q*size, (q+1)*size], q in [-1, dims]: on entry
+ * *t = t0 and *tout = cap; returns 0 if the ray misses the grid before
+ * cap, else 1 with *t the entry, *tout the exit (or cap), q the cube at
+ * *t (on an exit face, the cube the ray goes into) and inv[a] =
+ * 1 / ud[a] (0 where ud[a] = 0). Plane crossings are then
+ * (plane - ue) * inv: the reciprocal's rounding (relative 2^-53) is part
+ * of the DDA error budget of ALGORITHM.md. */
+static int grid_enter(const ec__ray *r, double dt, double size,
+                      const int32_t dims[3], double *t, double *tout,
+                      int32_t q[3], double inv[3])
 {
-    double tin = t0, tout = cap, t, inv[3];
-    int32_t q[3], pd[3];
+    double tin = *t, tmax = *tout;
     int a;
-    /* plane crossings as (plane - ue) * (1/ud): the reciprocal's rounding
-     * (relative 2^-53) is part of the DDA error budget of ALGORITHM.md */
-    for (a = 0; a < 3; a++) inv[a] = r->inv_ud[a] * (double)fr->dt;
     for (a = 0; a < 3; a++) {
         double ue = r->ue[a], ud = r->ud[a];
         double lo = -size, hi = ((double)dims[a] + 1.0) * size;
-        pd[a] = dims[a] + 2;
+        inv[a] = r->inv_ud[a] * dt;
         if (ud == 0.0) {
-            if (ue < lo || ue > hi) return cap;
+            if (ue < lo || ue > hi) return 0;
             continue;
         }
         {
             double t1 = (lo - ue) / ud, t2 = (hi - ue) / ud;
             if (t1 > t2) { double x = t1; t1 = t2; t2 = x; }
             if (t1 > tin) tin = t1;
-            if (t2 < tout) tout = t2;
+            if (t2 < tmax) tmax = t2;
         }
     }
-    if (tin >= tout) return cap;
-    t = tin;
+    if (tin >= tmax) return 0;
     for (a = 0; a < 3; a++) {
-        double u = (double)r->ue[a] + t * (double)r->ud[a];
+        double u = (double)r->ue[a] + tin * (double)r->ud[a];
         double f = floor(u / size);
         if (f < -1.0) f = -1.0;
         if (f > (double)dims[a]) f = (double)dims[a];
-        /* on the exit face, start in the cube the ray goes into */
         if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
         q[a] = (int32_t)f;
     }
-    {
-        /* next plane crossing per axis, recomputed from the plane index
-         * for the axis that steps (no accumulated error) */
-        double tmax[3];
-        int32_t stp[3];
-        ptrdiff_t stride[3];
-        size_t idx = (size_t)(q[0] + 1) + (size_t)pd[0] *
-                     ((size_t)(q[1] + 1) + (size_t)pd[1] * (size_t)(q[2] + 1));
-        stride[0] = 1;
-        stride[1] = pd[0];
-        stride[2] = (ptrdiff_t)pd[0] * pd[1];
-        for (a = 0; a < 3; a++) {
-            stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
-            tmax[a] = stp[a] == 0 ? 1e300
-                      : (((double)q[a] + (stp[a] > 0)) * size -
-                         (double)r->ue[a]) * inv[a];
-        }
-        for (;;) {
-            int flag = bytes ? bytes[idx]
-                             : ec__cellbit(fr->cls, fr->cls->cell_n,
-                                           fr->cls->pb, 1, fr->leaf, q[0],
-                                           q[1], q[2]);
-            int an;
-            double tn;
-            if (!flag) return t;
-            an = tmax[0] <= tmax[1] ? (tmax[0] <= tmax[2] ? 0 : 2)
-                                    : (tmax[1] <= tmax[2] ? 1 : 2);
-            tn = tmax[an];
-            if (tn >= tout) return cap;
-            if (tn > t) t = tn;
-            q[an] += stp[an];
-            if (q[an] < -1 || q[an] > dims[an]) return cap;
-            idx = (size_t)((ptrdiff_t)idx + stp[an] * stride[an]);
-            tmax[an] = (((double)q[an] + (stp[an] > 0)) * size -
-                        (double)r->ue[an]) * inv[an];
-        }
+    *t = tin;
+    *tout = tmax;
+    return 1;
+}
+
+/* Walks the ray through the padded grid of cells ([-1, nc]) from t0 up to
+ * cap; returns the t at which it first enters a cell without the N-bit,
+ * or cap if none before cap (cells outside the padded grid count as
+ * having it). */
+static double dda_cells(const ec__frame *fr, const ec__ray *r, double t0,
+                        double cap)
+{
+    const int32_t *dims = fr->nc;
+    double t = t0, tout = cap, inv[3], tmax[3];
+    int32_t q[3], stp[3];
+    int a;
+    if (!grid_enter(r, (double)fr->dt, 1.0, dims, &t, &tout, q, inv))
+        return cap;
+    /* next plane crossing per axis, recomputed from the plane index for
+     * the axis that steps (no accumulated error) */
+    for (a = 0; a < 3; a++) {
+        stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
+        tmax[a] = stp[a] == 0 ? 1e300
+                  : ((double)q[a] + (stp[a] > 0) - (double)r->ue[a]) * inv[a];
+    }
+    for (;;) {
+        int an;
+        double tn;
+        if (!ec__cellbit(fr->cls, fr->cls->cell_n, fr->cls->pb, 1, fr->leaf,
+                         q[0], q[1], q[2]))
+            return t;
+        an = tmax[0] <= tmax[1] ? (tmax[0] <= tmax[2] ? 0 : 2)
+                                : (tmax[1] <= tmax[2] ? 1 : 2);
+        tn = tmax[an];
+        if (tn >= tout) return cap;
+        if (tn > t) t = tn;
+        q[an] += stp[an];
+        if (q[an] < -1 || q[an] > dims[an]) return cap;
+        tmax[an] = ((double)q[an] + (stp[an] > 0) - (double)r->ue[an]) *
+                   inv[an];
     }
 }
 
-/* The block walk of dda() (cubes of edge B over the padded leaf grid,
- * flags blk_n), taking whole cubes of the AND pyramid of blk_n at once: a
+/* The walk of dda_cells over cubes of edge B, the padded leaf grid with
+ * flags blk_n (the NB-bits), taking whole cubes of the AND pyramid of blk_n at once: a
  * pyramid cube whose flag is 1 contains only leaf blocks whose flag is 1,
  * so the walk finds the same first leaf block with flag 0, and the t at
  * which the ray enters it comes from the same plane-crossing formula. On
@@ -1068,34 +1070,13 @@ static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
     const ec__class *cl = fr->cls;
     const double size = (double)fr->leaf;
     const int32_t *dims = fr->pyr->nb[0], *pb = cl->pb;
-    double tin = t0, tout = cap, t, inv[3];
+    double t = t0, tout = cap, inv[3];
     int32_t p[3], stp[3];
     int a;
-    for (a = 0; a < 3; a++) inv[a] = r->inv_ud[a] * (double)fr->dt;
+    if (!grid_enter(r, (double)fr->dt, size, dims, &t, &tout, p, inv))
+        return cap;
     for (a = 0; a < 3; a++) {
-        double ue = r->ue[a], ud = r->ud[a];
-        double lo = -size, hi = ((double)dims[a] + 1.0) * size;
-        if (ud == 0.0) {
-            if (ue < lo || ue > hi) return cap;
-            continue;
-        }
-        {
-            double t1 = (lo - ue) / ud, t2 = (hi - ue) / ud;
-            if (t1 > t2) { double x = t1; t1 = t2; t2 = x; }
-            if (t1 > tin) tin = t1;
-            if (t2 < tout) tout = t2;
-        }
-    }
-    if (tin >= tout) return cap;
-    t = tin;
-    for (a = 0; a < 3; a++) {
-        double u = (double)r->ue[a] + t * (double)r->ud[a];
-        double f = floor(u / size);
-        if (f < -1.0) f = -1.0;
-        if (f > (double)dims[a]) f = (double)dims[a];
-        /* on the exit face, start in the block the ray goes into */
-        if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
-        p[a] = (int32_t)f + 1;       /* padded index */
+        p[a] += 1;                   /* padded index */
         stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
     }
     for (;;) {
@@ -1149,7 +1130,7 @@ void ec__corridors(const ec__frame *fr, const ec__ray *r, double t0,
 {
     double b = dda_blocks(fr, r, t0, cap_b);
     double w = b;
-    if (b < cap_v) w = dda(fr, r, b, cap_v, 1.0, fr->nc, NULL);
+    if (b < cap_v) w = dda_cells(fr, r, b, cap_v);
     *db = b;
     *dv = w;
 }
