@@ -230,6 +230,17 @@ static inline void ec__tf_eval(const ec__tfmap *t, float v, float out[4])
     out[3] = w1 * e0[3] + w * e1[3];
 }
 
+/* The corrected opacity of scalar v alone: channel 3 of ec__tf_eval, by
+ * the same operations. */
+static inline float ec__tf_alpha(const ec__tfmap *t, float v)
+{
+    float x = ec__tf_x(t, v);
+    int32_t mi = ec__tf_index(t, x);
+    float w = x - (float)mi, w1 = 1.0f - w;
+    const float *e0 = t->table + 4 * (size_t)mi;
+    return w1 * e0[3] + w * e0[7];
+}
+
 /* ------------------------------------------------------------- camera */
 
 typedef struct ec__camera {

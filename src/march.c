@@ -607,12 +607,11 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
     int32_t i;
     uint32_t mask = 0;
     for (i = 0; i < n; i++) {
-        float t = ec__sample_t(fr, k0 + i), c4[4];
+        float t = ec__sample_t(fr, k0 + i);
         float x = coord(r, 0, t), y = coord(r, 1, t), z = coord(r, 2, t);
         val[i] = ec__sample_ty(fr->vol, type, x, y, z);
-        ec__tf_eval(&fr->tf, val[i], c4);
-        alpha[i] = c4[3];
-        if (c4[3] != 0.0f) mask |= 1u << i;
+        alpha[i] = ec__tf_alpha(&fr->tf, val[i]);
+        if (alpha[i] != 0.0f) mask |= 1u << i;
     }
     return mask;
 }
@@ -675,14 +674,13 @@ EC_INLINE uint32_t sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
     int32_t i;
     uint32_t mask = 0;
     for (i = 0; i < n; i++) {
-        float t = ec__sample_t(fr, k0 + i), u[3], c4[4];
+        float t = ec__sample_t(fr, k0 + i), u[3];
         u[0] = coord(r, 0, t);
         u[1] = coord(r, 1, t);
         u[2] = coord(r, 2, t);
         val[i] = nearest_ty(fr->vol, type, u);
-        ec__tf_eval(&fr->tf, val[i], c4);
-        alpha[i] = c4[3];
-        if (c4[3] != 0.0f) mask |= 1u << i;
+        alpha[i] = ec__tf_alpha(&fr->tf, val[i]);
+        if (alpha[i] != 0.0f) mask |= 1u << i;
     }
     return mask;
 }
