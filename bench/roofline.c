@@ -444,14 +444,7 @@ int main(int argc, char **argv)
             break;
         }
         i += 3;
-        ec_volume_desc_init(&vd);
-        vd.nx = iv.dims[0];
-        vd.ny = iv.dims[1];
-        vd.nz = iv.dims[2];
-        vd.type = iv.type;
-        memcpy(vd.spacing, iv.spacing, sizeof vd.spacing);
-        vd.data = iv.data;
-        vd.flags = EC_VOLUME_BORROW;
+        ec_io_volume_desc(&iv, 1, &vd);
         if (ec_volume_create(ctx, &vd, &rv.vol) != EC_OK ||
             tfmap_of(ctx, rv.vol, vn, nvn, &rv)) {
             fprintf(stderr, "roofline: %s\n", ec_ctx_last_error(ctx));

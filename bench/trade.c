@@ -291,15 +291,7 @@ int main(int argc, char **argv)
         return 1;
     }
     ec_ctx_create(NULL, &sc.ctx);
-    ec_volume_desc_init(&vd);
-    vd.nx = iv.dims[0];
-    vd.ny = iv.dims[1];
-    vd.nz = iv.dims[2];
-    vd.type = iv.type;
-    memcpy(vd.spacing, iv.spacing, sizeof vd.spacing);
-    memcpy(vd.origin, iv.origin, sizeof vd.origin);
-    vd.data = iv.data;
-    vd.flags = EC_VOLUME_BORROW;
+    ec_io_volume_desc(&iv, 1, &vd);
     if (ec_volume_create(sc.ctx, &vd, &sc.vol) != EC_OK ||
         ec_pyramid_build(sc.ctx, sc.vol, 4, &sc.pyr) != EC_OK ||
         ec_tf_create_from_nodes(sc.ctx, nodes, n_nodes, 4096, 0.0f, &sc.tf) != EC_OK) {

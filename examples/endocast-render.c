@@ -932,14 +932,7 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
         return io_fail("reading volume", o->volume, st, msg);
     }
 
-    ec_volume_desc_init(&vd);
-    vd.nx = iov.dims[0];
-    vd.ny = iov.dims[1];
-    vd.nz = iov.dims[2];
-    vd.type = iov.type;
-    memcpy(vd.spacing, iov.spacing, sizeof vd.spacing);
-    memcpy(vd.origin, iov.origin, sizeof vd.origin);
-    vd.data = iov.data;
+    ec_io_volume_desc(&iov, 0, &vd);
     st = ec_volume_create(a->ctx, &vd, &a->vol);
     if (st != EC_OK) {
         ec_io_volume_free(&iov);

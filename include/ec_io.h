@@ -79,6 +79,12 @@ EC_API ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
 
 EC_API void ec_io_volume_free(ec_io_volume *v);
 
+/* Fills *desc (initialized as by ec_volume_desc_init) to describe v:
+ * dims, type, spacing, origin and data, with flags = EC_VOLUME_BORROW when
+ * borrow is non-zero (v must then outlive the volume). Allocates nothing. */
+EC_API void ec_io_volume_desc(const ec_io_volume *v, int32_t borrow,
+                              ec_volume_desc *desc);
+
 /* Reads transfer-function nodes "value r g b a" (one a line, '#' comments,
  * ascending values) into *nodes (malloc'ed, 5 floats a node). */
 EC_API ec_status ec_io_read_tf(const char *path, float **nodes, int32_t *n,

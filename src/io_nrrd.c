@@ -1370,6 +1370,22 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
     return EC_OK;
 }
 
+void ec_io_volume_desc(const ec_io_volume *v, int32_t borrow,
+                       ec_volume_desc *desc)
+{
+    if (!desc) return;
+    ec_volume_desc_init(desc);
+    if (!v) return;
+    desc->nx = v->dims[0];
+    desc->ny = v->dims[1];
+    desc->nz = v->dims[2];
+    desc->type = v->type;
+    memcpy(desc->spacing, v->spacing, sizeof desc->spacing);
+    memcpy(desc->origin, v->origin, sizeof desc->origin);
+    desc->data = v->data;
+    desc->flags = borrow ? EC_VOLUME_BORROW : 0;
+}
+
 void ec_io_volume_free(ec_io_volume *v)
 {
     if (v == NULL)

@@ -17,6 +17,21 @@
 #include "endocast.h"
 #include "internal.h"
 
+/* cmocka group fixtures: a libc ctx in *state. */
+static inline int setup_ctx(void **state)
+{
+    ec_ctx *ctx = NULL;
+    if (ec_ctx_create(NULL, &ctx) != EC_OK) return -1;
+    *state = ctx;
+    return 0;
+}
+
+static inline int teardown_ctx(void **state)
+{
+    ec_ctx_destroy((ec_ctx *)*state);
+    return 0;
+}
+
 /* Reference camera written from SPEC 3 alone, independent of src/camera.c. */
 typedef struct rcam {
     float e[3], f[3], r[3], u[3], t, a;

@@ -178,19 +178,6 @@ static void test_saturation(void **state)
     }
 }
 
-static int setup_ctx(void **state)
-{
-    ec_ctx *ctx = NULL;
-    if (ec_ctx_create(NULL, &ctx) != EC_OK) return -1;
-    *state = ctx;
-    return 0;
-}
-
-static int teardown_ctx(void **state)
-{
-    ec_ctx_destroy(*state);
-    return 0;
-}
 
 int main(void)
 {

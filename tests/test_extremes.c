@@ -512,7 +512,7 @@ static void run_both(scene *s, const ec_camera *cam, float step, float tmax,
 
 /* ------------------------------------------------------ setup/teardown */
 
-static int setup_ctx(void **state)
+static int setup_alarm_ctx(void **state)
 {
     ec_ctx *ctx = NULL;
     alarm(HANG_SECONDS);
@@ -521,7 +521,7 @@ static int setup_ctx(void **state)
     return 0;
 }
 
-static int teardown_ctx(void **state)
+static int teardown_alarm_ctx(void **state)
 {
     ec_ctx_destroy(*state);
     alarm(0);
@@ -1589,22 +1589,22 @@ static void test_paper_alpha0(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_limits_volume, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_limits_pyramid_tf, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_limits_render, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_fov_extremes, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_image_shapes, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_eye_positions, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_volume_shapes, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_scalar_extremes, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_denormals, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_tf_transparent, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_opacity_and_ert, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_tf_opaque_shaded, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_step_extremes, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_tmax_large, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_denormal_settings, setup_ctx, teardown_ctx),
-        cmocka_unit_test_setup_teardown(test_paper_alpha0, setup_ctx, teardown_ctx),
+        cmocka_unit_test_setup_teardown(test_limits_volume, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_limits_pyramid_tf, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_limits_render, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_fov_extremes, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_image_shapes, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_eye_positions, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_volume_shapes, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_scalar_extremes, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_denormals, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_tf_transparent, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_opacity_and_ert, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_tf_opaque_shaded, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_step_extremes, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_tmax_large, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_denormal_settings, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_paper_alpha0, setup_alarm_ctx, teardown_alarm_ctx),
     };
     int32_t isa;
     for (isa = EC_ISA_SCALAR; isa <= EC_ISA_AVX2; isa++)

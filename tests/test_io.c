@@ -213,6 +213,29 @@ static void test_nrrd_u8_spacings(void **state)
                 v.origin[2] == 0.0f);
     assert_int_equal(v.bytes, sizeof data);
     assert_memory_equal(v.data, data, sizeof data);
+    {
+        /* the desc a volume upload takes, borrowing or not */
+        ec_volume_desc d;
+        ec_ctx *ctx = NULL;
+        ec_volume *vol = NULL;
+        memset(&d, 0x5A, sizeof d);
+        ec_io_volume_desc(&v, 1, &d);
+        assert_int_equal(d.struct_size, sizeof d);
+        assert_int_equal(d.nx, 3);
+        assert_int_equal(d.ny, 4);
+        assert_int_equal(d.nz, 5);
+        assert_int_equal(d.type, EC_U8);
+        assert_true(d.spacing[2] == 2.25f && d.origin[0] == 0.0f);
+        assert_ptr_equal(d.data, v.data);
+        assert_int_equal(d.row_stride, 0);
+        assert_int_equal(d.flags, EC_VOLUME_BORROW);
+        ec_io_volume_desc(&v, 0, &d);
+        assert_int_equal(d.flags, 0);
+        assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+        assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+        ec_volume_destroy(vol);
+        ec_ctx_destroy(ctx);
+    }
     ec_io_volume_free(&v);
     assert_null(v.data);
     ec_io_volume_free(NULL);

@@ -12,19 +12,6 @@
 #include "ec_test.h"
 #include <float.h>
 
-static int setup_ctx(void **state)
-{
-    ec_ctx *ctx = NULL;
-    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
-    *state = ctx;
-    return 0;
-}
-
-static int teardown_ctx(void **state)
-{
-    ec_ctx_destroy((ec_ctx *)*state);
-    return 0;
-}
 
 static ec_volume *mk_f32(ec_ctx *ctx, int32_t nx, int32_t ny, int32_t nz,
                          const float *vals)

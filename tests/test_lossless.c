@@ -1392,19 +1392,6 @@ static void test_wide_fov(void **state)
     if (bad) fail_msg("%d wide-fov renders differ from brute", bad);
 }
 
-static int setup_ctx(void **state)
-{
-    ec_ctx *ctx = NULL;
-    if (ec_ctx_create(NULL, &ctx) != EC_OK) return -1;
-    *state = ctx;
-    return 0;
-}
-
-static int teardown_ctx(void **state)
-{
-    ec_ctx_destroy(*state);
-    return 0;
-}
 
 static void test_random_cases(void **state)
 {
@@ -1512,15 +1499,7 @@ static void test_real_ct(void **state)
     assert_int_equal(iov.dims[1], 512);
     assert_int_equal(iov.dims[2], 141);
     assert_int_equal(iov.type, EC_I16);
-    ec_volume_desc_init(&vd);
-    vd.nx = iov.dims[0];
-    vd.ny = iov.dims[1];
-    vd.nz = iov.dims[2];
-    vd.type = iov.type;
-    memcpy(vd.spacing, iov.spacing, sizeof vd.spacing);
-    memcpy(vd.origin, iov.origin, sizeof vd.origin);
-    vd.data = iov.data;
-    vd.flags = EC_VOLUME_BORROW;
+    ec_io_volume_desc(&iov, 1, &vd);
     assert_int_equal(ec_volume_create(*state, &vd, &vol), EC_OK);
     assert_int_equal(ec_pyramid_build(*state, vol, 0, &pyr), EC_OK);
     assert_int_equal(ec_tf_create_from_nodes(*state, nodes, 4, 0, 0.0f, &tf), EC_OK);

@@ -315,19 +315,6 @@ static int near_rel(float a, float b, float tol)
     return fabsf(a - b) <= tol * (m > 1.0f ? m : 1.0f);
 }
 
-static int setup_ctx(void **state)
-{
-    ec_ctx *ctx = NULL;
-    if (ec_ctx_create(NULL, &ctx) != EC_OK) return -1;
-    *state = ctx;
-    return 0;
-}
-
-static int teardown_ctx(void **state)
-{
-    ec_ctx_destroy(*state);
-    return 0;
-}
 
 /* -------------------------------------------------------- trilinear */
 
