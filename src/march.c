@@ -604,14 +604,24 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
                                     int32_t k0, int32_t n, float *val,
                                     float *alpha, const int32_t type)
 {
+    /* locals: the stores to val and alpha could otherwise alias the ray,
+     * the frame and the TF map, which would be reloaded every sample */
+    const ec_volume *v = fr->vol;
+    const ec__tfmap tf = fr->tf;
+    const float dt = fr->dt, ex = r->ue[0], ey = r->ue[1], ez = r->ue[2];
+    const float dx = r->ud[0], dy = r->ud[1], dz = r->ud[2];
     int32_t i;
     uint32_t mask = 0;
     for (i = 0; i < n; i++) {
-        float t = ec__sample_t(fr, k0 + i);
-        float x = coord(r, 0, t), y = coord(r, 1, t), z = coord(r, 2, t);
-        val[i] = ec__sample_ty(fr->vol, type, x, y, z);
-        alpha[i] = ec__tf_alpha(&fr->tf, val[i]);
-        if (alpha[i] != 0.0f) mask |= 1u << i;
+        float t = (float)(k0 + i) * dt, a;     /* ec__sample_t */
+        float x = ex + t * dx, y = ey + t * dy, z = ez + t * dz;
+        float val_i = ec__sample_ty(v, type, x, y, z);
+        a = ec__tf_alpha(&tf, val_i);
+        val[i] = val_i;
+        alpha[i] = a;
+        /* opacity is never negative or NaN: > 0 is != 0, without the
+         * unordered test */
+        mask |= (uint32_t)(a > 0.0f) << i;
     }
     return mask;
 }
@@ -680,7 +690,7 @@ EC_INLINE uint32_t sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
         u[2] = coord(r, 2, t);
         val[i] = nearest_ty(fr->vol, type, u);
         alpha[i] = ec__tf_alpha(&fr->tf, val[i]);
-        if (alpha[i] != 0.0f) mask |= 1u << i;
+        mask |= (uint32_t)(alpha[i] > 0.0f) << i;
     }
     return mask;
 }
