@@ -349,6 +349,24 @@ static int16_t *synthetic(const int32_t n[3])
     return d;
 }
 
+/* Uploads a volume, maps its TF and runs bench_volume on it. */
+static int bench_desc(ec_ctx *ctx, FILE *csv, const ec_volume_desc *vd,
+                      const float *nodes, int32_t n_nodes, rf_volume *rv,
+                      uint64_t target, int reps)
+{
+    int rc;
+    if (ec_volume_create(ctx, vd, &rv->vol) != EC_OK ||
+        tfmap_of(ctx, rv->vol, nodes, n_nodes, rv)) {
+        fprintf(stderr, "roofline: %s\n", ec_ctx_last_error(ctx));
+        rc = 1;
+    } else {
+        rc = bench_volume(csv, rv, target, reps);
+    }
+    ec_volume_destroy(rv->vol);
+    free(rv->table);
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     const char *csv_path = NULL, *tf_path = NULL;
@@ -412,15 +430,8 @@ int main(int argc, char **argv)
         vd.spacing[0] = vd.spacing[1] = vd.spacing[2] = 1.0f;
         vd.data = data;
         vd.flags = EC_VOLUME_BORROW;
-        if (!data || ec_volume_create(ctx, &vd, &rv.vol) != EC_OK ||
-            tfmap_of(ctx, rv.vol, nodes, n_nodes, &rv)) {
-            fprintf(stderr, "roofline: %s\n", ec_ctx_last_error(ctx));
-            rc = 1;
-        } else {
-            rc = bench_volume(csv, &rv, target, reps);
-        }
-        ec_volume_destroy(rv.vol);
-        free(rv.table);
+        rc = data ? bench_desc(ctx, csv, &vd, nodes, n_nodes, &rv, target, reps)
+                  : 1;
         free(data);
     }
     for (i = 1; i < argc && !rc; i++) {
@@ -445,15 +456,7 @@ int main(int argc, char **argv)
         }
         i += 3;
         ec_io_volume_desc(&iv, 1, &vd);
-        if (ec_volume_create(ctx, &vd, &rv.vol) != EC_OK ||
-            tfmap_of(ctx, rv.vol, vn, nvn, &rv)) {
-            fprintf(stderr, "roofline: %s\n", ec_ctx_last_error(ctx));
-            rc = 1;
-        } else {
-            rc = bench_volume(csv, &rv, target, reps);
-        }
-        ec_volume_destroy(rv.vol);
-        free(rv.table);
+        rc = bench_desc(ctx, csv, &vd, vn, nvn, &rv, target, reps);
         ec_io_free(vn);
         ec_io_volume_free(&iv);
     }
