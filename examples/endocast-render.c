@@ -107,6 +107,10 @@ static void print_usage(FILE *fp)
 "                      --shade off\n"
 "  --interp I          trilinear | nearest (the nearest voxel, ties at\n"
 "                      .5 go up); default trilinear\n"
+"  --gradient G        field | voxel | cell: the shading gradient (SPEC 4):\n"
+"                      central differences of the trilinear field, of the\n"
+"                      voxels interpolated (the same up to rounding), or\n"
+"                      the trilinear cell's own; default voxel\n"
 "  --precision P       float | double (colour and opacity accumulated in\n"
 "                      double: a reference for float error); default float\n"
 "  --max-level L       progressive methods: stop after level L, a preview\n"
@@ -124,7 +128,10 @@ static void print_usage(FILE *fp)
 "                      (lower middle for even N); default 1\n"
 "  --compare M         also render every frame with method M on the same\n"
 "                      renderer (same repeat count): time ratio and whether\n"
-"                      RGBA and Z are bit-identical\n"
+"                      RGBA and Z are bit-identical (only when the\n"
+"                      gradients are the same)\n"
+"  --compare-gradient G the gradient of the --compare renders (default:\n"
+"                      that of --gradient)\n"
 "\n"
 "Output\n"
 "  --out FILE          FILE.png (8-bit RGBA) or FILE.exr (float R,G,B,A,Z,S)\n"
@@ -160,7 +167,7 @@ typedef struct options {
     int32_t width, height;
     float step, ert;
     int32_t shade;
-    int32_t interp, precision, max_level;
+    int32_t interp, precision, max_level, gradient, cmp_gradient;
     int32_t only;         /* ONLY_NONE, ONLY_DEPTH, ONLY_ALPHA */
     int32_t method;
     int have_compare;
@@ -298,6 +305,8 @@ static void options_init(options *o)
     o->shade = 1;
     o->interp = EC_INTERP_TRILINEAR;
     o->precision = EC_PRECISION_FLOAT;
+    o->gradient = EC_GRADIENT_VOXEL;
+    o->cmp_gradient = -1;
     o->max_level = -1;
     o->only = ONLY_NONE;
     o->method = EC_PROGRESSIVE;
@@ -431,6 +440,14 @@ static int parse_args(int argc, char **argv, options *o)
             else if (!strcmp(val, "nearest")) o->interp = EC_INTERP_NEAREST;
             else return usage_error("--interp '%s': expected trilinear or "
                                     "nearest", val);
+        } else if (!strcmp(name, "--gradient") ||
+                   !strcmp(name, "--compare-gradient")) {
+            int32_t g;
+            if (ec_gradient_from_name(val, &g) != EC_OK)
+                return usage_error("%s '%s': expected field, voxel or cell",
+                                   name, val);
+            if (name[2] == 'g') o->gradient = g;
+            else o->cmp_gradient = g;
         } else if (!strcmp(name, "--precision")) {
             if (!strcmp(val, "float")) o->precision = EC_PRECISION_FLOAT;
             else if (!strcmp(val, "double")) o->precision = EC_PRECISION_DOUBLE;
@@ -759,9 +776,14 @@ static int write_stats(FILE *fp, const char *name, const options *o,
     fprintf(fp, "{\n  \"tool\": \"" PROG "\",\n  \"version\": \"%s\",\n",
             ec_version_string());
     fprintf(fp, "  \"method\": \"%s\",\n", ec_method_name(o->method));
+    fprintf(fp, "  \"gradient\": \"%s\",\n  \"gradient_bytes\": 0,\n",
+            ec_gradient_name(o->gradient));
     if (o->have_compare)
-        fprintf(fp, "  \"compare_method\": \"%s\",\n",
-                ec_method_name(o->compare));
+        fprintf(fp, "  \"compare_method\": \"%s\",\n"
+                "  \"compare_gradient\": \"%s\",\n",
+                ec_method_name(o->compare),
+                ec_gradient_name(o->cmp_gradient >= 0 ? o->cmp_gradient
+                                                      : o->gradient));
     fprintf(fp,
             "  \"width\": %" PRId32 ",\n  \"height\": %" PRId32 ",\n"
             "  \"fov\": %.6g,\n  \"ns\": %" PRId32 ",\n"
@@ -1081,8 +1103,10 @@ static int run(app *a)
     set.precision = o->precision;
     set.max_level = o->max_level;
     set.isa = o->isa;
+    set.gradient = o->gradient;
     cmp_set = set;
     if (o->have_compare) cmp_set.method = o->compare;
+    if (o->cmp_gradient >= 0) cmp_set.gradient = o->cmp_gradient;
 
     for (f = 0; f < n_frames; f++) {
         frame_result *fr = &a->fr[f];
@@ -1265,11 +1289,17 @@ static int run(app *a)
         char cnt[32];
         format_count(mean_samples, cnt, sizeof cnt);
         printf(PROG ": %" PRId32 " frame%s %" PRId32 "x%" PRId32
-               " %s: median %.1f ms/frame", n_frames, n_frames == 1 ? "" : "s",
-               o->width, o->height, ec_method_name(o->method), med);
+               " %s, gradient %s: median %.1f ms/frame", n_frames,
+               n_frames == 1 ? "" : "s", o->width, o->height,
+               ec_method_name(o->method), ec_gradient_name(o->gradient), med);
         if (o->have_compare) {
             double ratio = med > 0.0 ? med_cmp / med : 0.0;
-            printf(" (%s %.1f ms, ", ec_method_name(o->compare), med_cmp);
+            if (o->cmp_gradient >= 0 && o->cmp_gradient != o->gradient)
+                printf(" (%s --gradient %s %.1f ms, ",
+                       ec_method_name(o->compare),
+                       ec_gradient_name(o->cmp_gradient), med_cmp);
+            else
+                printf(" (%s %.1f ms, ", ec_method_name(o->compare), med_cmp);
             if (ratio >= 1.0 || ratio <= 0.0)
                 printf("%.2fx faster)", ratio);
             else

@@ -290,6 +290,33 @@ enum {
                                  kernels (ec_frame_stats.isa: scalar) */
 };
 
+/* Gradient of shading (ec_settings.gradient; SPEC section 4). Each mode
+ * is exact in its own right: every lossless method equals brute force
+ * bit for bit within a mode, on every ISA and thread count. None holds
+ * memory: each computes its gradient from the voxels at the sample.
+ * Nearest interpolation keeps its voxel-grid differences in every mode;
+ * double precision computes the chosen mode in double. */
+enum {
+    EC_GRADIENT_FIELD = 0,  /* central differences of the trilinear field,
+                               one voxel each way: six more trilinear
+                               interpolations (48 voxel reads) a shaded
+                               sample; the reference */
+    EC_GRADIENT_VOXEL = 1,  /* central differences at the 8 voxels of the
+                               sample's cell, interpolated like values (32
+                               voxel reads): the field gradient up to float
+                               rounding, borders included; the default */
+    EC_GRADIENT_CELL = 2    /* the analytic gradient of the trilinear
+                               interpolant in the sample's cell (its 8
+                               voxels): cheapest, but constant along its
+                               own axis within a cell, so close-ups show
+                               the cells */
+};
+#define EC_N_GRADIENTS 3
+/* "field", "voxel", "cell" or NULL; and the reverse (EC_EINVAL if
+ * unknown). */
+EC_API const char *ec_gradient_name(int32_t gradient);
+EC_API ec_status ec_gradient_from_name(const char *name, int32_t *gradient);
+
 #define EC_METHOD_BIT(m) (1u << (m))
 /* Every method, and the default mask (ec_render_desc.methods = 0): every
  * method but EC_DISTANCE, whose map holds a byte a cell. */
@@ -352,6 +379,9 @@ typedef struct ec_settings {
                             the level callback sees for L, stats n_levels =
                             L+1); -1: all (default); ignored by the other
                             methods */
+    int32_t gradient;    /* EC_GRADIENT_*; default EC_GRADIENT_VOXEL.
+                            Callers built against an older ec_settings
+                            (a smaller struct_size) get the default */
 } ec_settings;
 
 EC_API void ec_settings_init(ec_settings *s);

@@ -88,3 +88,27 @@ ec_status ec_isa_from_name(const char *name, int32_t *isa)
     }
     return EC_EINVAL;
 }
+
+static const char *const gradient_names[EC_N_GRADIENTS] = {"field", "voxel",
+                                                           "cell"};
+
+const char *ec_gradient_name(int32_t gradient)
+{
+    if (gradient < 0 || gradient >= EC_N_GRADIENTS) return NULL;
+    return gradient_names[gradient];
+}
+
+ec_status ec_gradient_from_name(const char *name, int32_t *gradient)
+{
+    int32_t i;
+    if (!name || !gradient) return EC_EINVAL;
+    for (i = 0; i < EC_N_GRADIENTS; i++) {
+        const char *a = gradient_names[i], *b = name;
+        while (*a && *a == *b) a++, b++;
+        if (*a == *b) {
+            *gradient = i;
+            return EC_OK;
+        }
+    }
+    return EC_EINVAL;
+}

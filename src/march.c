@@ -21,6 +21,7 @@
  * sample.
  */
 #include "render_internal.h"
+#include "gradient.h"
 
 /* ------------------------------------------------------------ shading */
 
@@ -63,30 +64,18 @@ EC_INLINE void light_f(const ec__shade *sh, const float g[3], const float d[3],
     }
 }
 
-EC_INLINE void shade_ty(const ec_volume *v, int32_t type, const ec__shade *sh,
-                        const float u[3], const float d[3], float t,
-                        const float rgb[3], float out[3])
+EC_INLINE void shade_ty(const ec_volume *v, int32_t type, int32_t mode,
+                        const ec__shade *sh, const float u[3], const float d[3],
+                        float t, const float rgb[3], float out[3])
 {
     float g[3];
-    int a;
     if (!sh->on) {
         out[0] = rgb[0];
         out[1] = rgb[1];
         out[2] = rgb[2];
         return;
     }
-    for (a = 0; a < 3; a++) {
-        float p[3], q[3], hi = (float)(v->n[a] - 1);
-        p[0] = q[0] = u[0];
-        p[1] = q[1] = u[1];
-        p[2] = q[2] = u[2];
-        p[a] = u[a] + 1.0f;
-        q[a] = u[a] - 1.0f;
-        if (p[a] > hi) p[a] = hi;
-        if (q[a] < 0.0f) q[a] = 0.0f;
-        g[a] = (ec__sample_ty(v, type, p[0], p[1], p[2]) -
-                ec__sample_ty(v, type, q[0], q[1], q[2])) / (2.0f * v->s[a]);
-    }
+    ec__grad_ty(v, type, mode, u, g);
     light_f(sh, g, d, t, rgb, out);
 }
 
@@ -94,7 +83,7 @@ void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
                       const float d[3], float t, const float rgb[3],
                       float out[3])
 {
-    shade_ty(v, v->type, sh, u, d, t, rgb, out);
+    shade_ty(v, v->type, EC_GRADIENT_FIELD, sh, u, d, t, rgb, out);
 }
 
 /* -------------------------------------------------------------- rays */
@@ -293,106 +282,6 @@ static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
     return jump_box(fr, r, k, b0, b1);
 }
 
-/* Cell of sample k along axis a. */
-static inline int32_t cell_at(const ec__frame *fr, const ec__ray *r, int a,
-                              int32_t k)
-{
-    return ec__cell(coord(r, a, ec__sample_t(fr, k)), fr->n[a]);
-}
-
-/* First sample after k whose cell along axis a differs from c (the cell of
- * sample k), or INT32_MAX if none before k_out. The float guess is checked
- * on the samples themselves, so the result is exact: every sample in
- * (k, result) has cell c on this axis. */
-static int32_t next_change(const ec__frame *fr, const ec__ray *r, int a,
-                           int32_t k, int32_t c)
-{
-    double plane, g;
-    int32_t kg, lo, hi, step;
-    if (r->ud[a] == 0.0f) return INT32_MAX;
-    plane = r->ud[a] > 0.0f ? (double)c + 1.0 : (double)c;
-    g = (plane - (double)r->ue[a]) * r->inv_ud[a];
-    if (!(g < (double)r->k_out)) kg = r->k_out;
-    else if (!(g > (double)k)) kg = k + 1;
-    else kg = (int32_t)g + 1;
-    if (kg >= r->k_out) {
-        if (cell_at(fr, r, a, r->k_out - 1) == c) return INT32_MAX;
-        kg = r->k_out - 1;
-    }
-    if (cell_at(fr, r, a, kg) == c) {
-        /* the change is later: gallop forward */
-        lo = kg;
-        step = 1;
-        for (;;) {
-            hi = lo + step;
-            if (hi >= r->k_out) {
-                hi = r->k_out - 1;
-                if (cell_at(fr, r, a, hi) == c) return INT32_MAX;
-                break;
-            }
-            if (cell_at(fr, r, a, hi) != c) break;
-            lo = hi;
-            step *= 2;
-        }
-    } else {
-        /* kg is past the change: gallop back towards k */
-        hi = kg;
-        step = 1;
-        for (;;) {
-            lo = hi - step;
-            if (lo <= k) {
-                lo = k;
-                break;
-            }
-            if (cell_at(fr, r, a, lo) == c) break;
-            hi = lo;
-            step *= 2;
-        }
-    }
-    /* cell(lo) == c, cell(hi) != c */
-    while (hi - lo > 1) {
-        int32_t mid = lo + (hi - lo) / 2;
-        if (cell_at(fr, r, a, mid) == c) lo = mid;
-        else hi = mid;
-    }
-    return hi;
-}
-
-/* Sample k lies in transparent cell c inside an opaque leaf block: walk
- * cell by cell while the cells are transparent (jumping over transparent
- * blocks on the way) and return the first sample in a cell that is not,
- * or k_out. Each step moves to the first sample whose cell differs, found
- * exactly per axis, so every sample passed over lies in a transparent
- * cell. */
-static int32_t walk_cells(const ec__frame *fr, const ec__ray *r, int32_t k,
-                          int32_t c[3])
-{
-    const ec__class *cl = fr->cls;
-    const int32_t B = fr->leaf, *nb = fr->pyr->nb[0];
-    int32_t nk[3];
-    int a;
-    for (a = 0; a < 3; a++) nk[a] = next_change(fr, r, a, k, c[a]);
-    for (;;) {
-        int32_t kn = nk[0] < nk[1] ? nk[0] : nk[1];
-        size_t b, bit;
-        if (nk[2] < kn) kn = nk[2];
-        if (kn >= r->k_out) return r->k_out;
-        k = kn;
-        for (a = 0; a < 3; a++)
-            if (nk[a] == kn) c[a] = cell_at(fr, r, a, k);
-        b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
-            ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
-             (size_t)cl->cdiv[2][c[2] + 1]);
-        if (cl->blk_t[b]) return k;   /* the march jumps the block */
-        bit = (size_t)cl->cmod[0][c[0] + 1] + (size_t)B *
-              ((size_t)cl->cmod[1][c[1] + 1] + (size_t)B *
-               (size_t)cl->cmod[2][c[2] + 1]);
-        if (!ec__bit(cl->cell_t + b * (size_t)cl->wpb, bit)) return k;
-        for (a = 0; a < 3; a++)
-            if (nk[a] == kn) nk[a] = next_change(fr, r, a, k, c[a]);
-    }
-}
-
 /* --------------------------------------------- scalar reference path */
 
 /* Helpers of the settings the SIMD kernels do not cover: nearest
@@ -524,6 +413,76 @@ EC_INLINE void grad_trilinear_d(const ec_volume *v, int32_t type,
     }
 }
 
+/* Trilinear interpolation in double of 8 corner values. */
+static double lerp8_d(const double c[8], const double f[3])
+{
+    double x00 = EC__LERP(c[0], c[1], f[0]), x10 = EC__LERP(c[2], c[3], f[0]);
+    double x01 = EC__LERP(c[4], c[5], f[0]), x11 = EC__LERP(c[6], c[7], f[0]);
+    double y0 = EC__LERP(x00, x10, f[1]), y1 = EC__LERP(x01, x11, f[1]);
+    return EC__LERP(y0, y1, f[2]);
+}
+
+/* Cell index and fraction per axis of a domain point, in double. */
+static void cell_frac_d(const ec_volume *v, const float u[3], int32_t i[3],
+                        double f[3])
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        i[a] = ec__cell(u[a], v->n[a]);
+        f[a] = (double)u[a] - (double)i[a];
+    }
+}
+
+/* SPEC 4 voxel gradient in double: the corner differences (exact for the
+ * integer types, in double for f32) interpolated in double. */
+static void grad_voxel_d(const ec_volume *v, int32_t type, const float u[3],
+                         double g[3])
+{
+    int32_t i[3], q;
+    double f[3], d[3][8];
+    int a;
+    cell_frac_d(v, u, i, f);
+    for (q = 0; q < 8; q++) {
+        int32_t p[3];
+        p[0] = i[0] + (q & 1);
+        p[1] = i[1] + ((q >> 1) & 1);
+        p[2] = i[2] + ((q >> 2) & 1);
+        for (a = 0; a < 3; a++) {
+            int32_t hi[3], lo[3];
+            hi[0] = lo[0] = p[0];
+            hi[1] = lo[1] = p[1];
+            hi[2] = lo[2] = p[2];
+            if (hi[a] < v->n[a] - 1) hi[a]++;
+            if (lo[a] > 0) lo[a]--;
+            d[a][q] = (double)voxel_ty(v, type, hi[0], hi[1], hi[2]) -
+                      (double)voxel_ty(v, type, lo[0], lo[1], lo[2]);
+        }
+    }
+    for (a = 0; a < 3; a++) g[a] = lerp8_d(d[a], f) / (2.0 * (double)v->s[a]);
+}
+
+/* SPEC 4 cell gradient in double. */
+static void grad_cell_d(const ec_volume *v, int32_t type, const float u[3],
+                        double g[3])
+{
+    int32_t i[3];
+    double f[3], c[8];
+    float cf[8];
+    int q;
+    cell_frac_d(v, u, i, f);
+    ec__corners_ty(v, type, i[0], i[1], i[2], cf);
+    for (q = 0; q < 8; q++) c[q] = cf[q];
+    g[0] = EC__LERP(EC__LERP(c[1] - c[0], c[3] - c[2], f[1]),
+                    EC__LERP(c[5] - c[4], c[7] - c[6], f[1]), f[2]) /
+           (double)v->s[0];
+    g[1] = EC__LERP(EC__LERP(c[2] - c[0], c[3] - c[1], f[0]),
+                    EC__LERP(c[6] - c[4], c[7] - c[5], f[0]), f[2]) /
+           (double)v->s[1];
+    g[2] = EC__LERP(EC__LERP(c[4] - c[0], c[5] - c[1], f[0]),
+                    EC__LERP(c[6] - c[2], c[7] - c[3], f[0]), f[1]) /
+           (double)v->s[2];
+}
+
 /* SPEC 2 lookup in double: x = (v - lo) * (M-1)/(hi-lo), weights and
  * interpolation in double over the float corrected table. */
 static inline void tf_eval_d(const ec__frame *fr, double val, double out[4])
@@ -627,17 +586,17 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
 }
 
 EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
-                               int32_t k0, int32_t m, const int32_t *lane,
-                               const float *val, float *rgb, const int32_t type)
+                               int32_t m, const int32_t *ks, const float *val,
+                               float *rgb, const int32_t type)
 {
     int32_t j;
     for (j = 0; j < m; j++) {
-        float t = ec__sample_t(fr, k0 + lane[j]), u[3], c4[4], o[3];
+        float t = ec__sample_t(fr, ks[j]), u[3], c4[4], o[3];
         u[0] = coord(r, 0, t);
         u[1] = coord(r, 1, t);
         u[2] = coord(r, 2, t);
-        ec__tf_eval(&fr->tf, val[lane[j]], c4);
-        shade_ty(fr->vol, type, &fr->shade, u, r->d, t, c4, o);
+        ec__tf_eval(&fr->tf, val[j], c4);
+        shade_ty(fr->vol, type, fr->gradient, &fr->shade, u, r->d, t, c4, o);
         rgb[j] = o[0];
         rgb[EC__BATCH + j] = o[1];
         rgb[2 * EC__BATCH + j] = o[2];
@@ -652,10 +611,10 @@ EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
         return sample_scalar_ty(fr, r, k0, n, val, alpha, type);           \
     }                                                                      \
     static void shade_##name(const ec__frame *fr, const ec__ray *r,        \
-                             int32_t k0, int32_t m, const int32_t *lane,   \
+                             int32_t m, const int32_t *ks,                 \
                              const float *val, float *rgb)                 \
     {                                                                      \
-        shade_scalar_ty(fr, r, k0, m, lane, val, rgb, type);               \
+        shade_scalar_ty(fr, r, m, ks, val, rgb, type);                     \
     }
 EC__SCALAR_KERN(u8, EC_U8)
 EC__SCALAR_KERN(u16, EC_U16)
@@ -696,14 +655,14 @@ EC_INLINE uint32_t sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
 }
 
 EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__ray *r,
-                                int32_t k0, int32_t m, const int32_t *lane,
+                                int32_t m, const int32_t *ks,
                                 const float *val, float *rgb,
                                 const int32_t type)
 {
     int32_t j;
     for (j = 0; j < m; j++) {
-        float t = ec__sample_t(fr, k0 + lane[j]), u[3], c4[4], o[3];
-        ec__tf_eval(&fr->tf, val[lane[j]], c4);
+        float t = ec__sample_t(fr, ks[j]), u[3], c4[4], o[3];
+        ec__tf_eval(&fr->tf, val[j], c4);
         if (fr->shade.on) {
             float g[3];
             u[0] = coord(r, 0, t);
@@ -730,10 +689,10 @@ EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__ray *r,
         return sample_nearest_ty(fr, r, k0, n, val, alpha, type);          \
     }                                                                      \
     static void shade_n_##name(const ec__frame *fr, const ec__ray *r,      \
-                               int32_t k0, int32_t m, const int32_t *lane, \
+                               int32_t m, const int32_t *ks,               \
                                const float *val, float *rgb)               \
     {                                                                      \
-        shade_nearest_ty(fr, r, k0, m, lane, val, rgb, type);              \
+        shade_nearest_ty(fr, r, m, ks, val, rgb, type);                    \
     }
 EC__NEAREST_KERN(u8, EC_U8)
 EC__NEAREST_KERN(u16, EC_U16)
@@ -787,6 +746,10 @@ static int32_t composite_double(const ec__frame *fr, const ec__ray *r,
             if (fr->shade.on) {
                 double g[3];
                 if (nearest) grad_nearest_d(v, v->type, u, g);
+                else if (fr->gradient == EC_GRADIENT_VOXEL)
+                    grad_voxel_d(v, v->type, u, g);
+                else if (fr->gradient == EC_GRADIENT_CELL)
+                    grad_cell_d(v, v->type, u, g);
                 else grad_trilinear_d(v, v->type, u, g);
                 light_d(&fr->shade, g, r->d, (double)t, c, rgb);
             } else {
@@ -835,6 +798,22 @@ static inline int32_t lowest_bit(uint32_t x)
 #endif
 }
 
+/* Shades the qn queued samples and adds their weighted colours to acc in
+ * queue (sample) order. */
+static void flush_queue(const ec__frame *fr, const ec__ray *r, int32_t qn,
+                        const int32_t *qk, const float *qv, const float *qw,
+                        float acc[4])
+{
+    float rgb[3 * EC__BATCH];
+    int32_t q;
+    fr->kern->shade(fr, r, qn, qk, qv, rgb);
+    for (q = 0; q < qn; q++) {
+        acc[0] += qw[q] * rgb[q];
+        acc[1] += qw[q] * rgb[EC__BATCH + q];
+        acc[2] += qw[q] * rgb[2 * EC__BATCH + q];
+    }
+}
+
 /* The march: at each batch head the classification decides whether to
  * jump; otherwise the next EC__BATCH samples are evaluated together (an
  * empty sample past the head is evaluated instead of skipped, which
@@ -846,27 +825,29 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
 {
     const ec_pyramid *p = fr->pyr;
     const ec__kern *kern = fr->kern;
-    const int32_t B = fr->leaf;
     const int32_t *nb = p->nb[0];
     const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
-    const uint64_t *ct = fr->cls ? fr->cls->cell_t : NULL;
-    const unsigned skip = flags & (EC__M_BLOCKS | EC__M_CELLS);
+    const unsigned skip = flags & EC__M_BLOCKS;
     const float a_stop = fr->a_stop;
     int32_t k = k_start > r->k_in ? k_start : r->k_in;
     const int32_t k_out = r->k_out;
     float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     double accd[4] = {0.0, 0.0, 0.0, 0.0};
     uint32_t samples = 0;
+    int32_t qk[EC__BATCH], qn = 0;
+    float qv[EC__BATCH], qw[EC__BATCH];
+    int colour;
 
     flags |= fr->mflags;
+    colour = !(flags & EC__M_ALPHA);
     o->z = INFINITY;
     o->s = INFINITY;
     o->k_first = -1;
     o->k_dblock = -1;
     o->k_stop = k_out;
     while (k < k_out) {
-        float val[EC__BATCH], alpha[EC__BATCH], rgb[3 * EC__BATCH];
-        int32_t lane[EC__BATCH], n, m, i, j;
+        float val[EC__BATCH], alpha[EC__BATCH];
+        int32_t lane[EC__BATCH], n, m, j;
         uint32_t mask;
         if (flags & EC__M_DIST) {
             /* distance map: jump from any transparent cell */
@@ -893,18 +874,9 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
                 ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
                  (size_t)cl->cdiv[2][c[2] + 1]);
-            if (bt[b] && (flags & EC__M_BLOCKS)) {
+            if (bt[b]) {
                 k = jump_blocks(fr, r, k, c);
                 continue;
-            }
-            if (flags & EC__M_CELLS) {
-                size_t bit = (size_t)cl->cmod[0][c[0] + 1] + (size_t)B *
-                             ((size_t)cl->cmod[1][c[1] + 1] + (size_t)B *
-                              (size_t)cl->cmod[2][c[2] + 1]);
-                if (ec__bit(ct + b * (size_t)cl->wpb, bit)) {
-                    k = walk_cells(fr, r, k, c);
-                    continue;
-                }
             }
             if ((flags & EC__M_DBLOCK) && o->k_dblock < 0 && !bt[b])
                 o->k_dblock = k;
@@ -918,15 +890,6 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             continue;
         }
         for (m = 0; mask; mask &= mask - 1u) lane[m++] = lowest_bit(mask);
-        if (o->k_first < 0 && lane[0] > 0 && !(flags & EC__M_FIRST)) {
-            /* start the next batch at the first non-empty sample, so that
-             * the samples a ray composites fill as few batches as they
-             * can (each shading call costs about the same for 1 lane as
-             * for all) */
-            samples += (uint32_t)lane[0];
-            k += lane[0];
-            continue;
-        }
         if (o->k_first < 0) {
             o->k_first = k + lane[0];
             o->z = ec__sample_t(fr, o->k_first);
@@ -940,23 +903,23 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             j = composite_double(fr, r, k, m, lane, val, flags, accd);
         } else {
             /* opacity alone decides where the ray stops (the same
-             * operations as ec__composite), so only the samples up to
-             * there are shaded */
-            float a = acc[3], wgt[EC__BATCH];
+             * operations as ec__composite); the samples up to there are
+             * queued for shading, and the queue is shaded in full
+             * batches, its colours added in sample order */
+            float a = acc[3];
             for (j = 0; j < m; j++) {
-                wgt[j] = (1.0f - a) * alpha[lane[j]];
-                a += wgt[j];
-                if (a >= a_stop) break;
-            }
-            i = j < m ? j + 1 : m;
-            if (!(flags & EC__M_ALPHA)) {
-                int32_t q;
-                kern->shade(fr, r, k, i, lane, val, rgb);
-                for (q = 0; q < i; q++) {
-                    acc[0] += wgt[q] * rgb[q];
-                    acc[1] += wgt[q] * rgb[EC__BATCH + q];
-                    acc[2] += wgt[q] * rgb[2 * EC__BATCH + q];
+                float wj = (1.0f - a) * alpha[lane[j]];
+                a += wj;
+                if (colour) {
+                    qk[qn] = k + lane[j];
+                    qv[qn] = val[lane[j]];
+                    qw[qn] = wj;
+                    if (++qn == EC__BATCH) {
+                        flush_queue(fr, r, qn, qk, qv, qw, acc);
+                        qn = 0;
+                    }
                 }
+                if (a >= a_stop) break;
             }
             acc[3] = a;
         }
@@ -968,6 +931,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         samples += (uint32_t)n;
         k += n;
     }
+    if (qn) flush_queue(fr, r, qn, qk, qv, qw, acc);
     if (fr->precision == EC_PRECISION_DOUBLE) {
         acc[0] = (float)accd[0];
         acc[1] = (float)accd[1];

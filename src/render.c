@@ -80,6 +80,7 @@ void ec_settings_init(ec_settings *s)
     s->interp = EC_INTERP_TRILINEAR;
     s->precision = EC_PRECISION_FLOAT;
     s->max_level = -1;
+    s->gradient = EC_GRADIENT_VOXEL;
 }
 
 static void free_buffers(ec_render *r)
@@ -575,8 +576,12 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
         st->precision != EC_PRECISION_DOUBLE)
         return R_FAIL(r, EC_EINVAL, "settings: unknown precision %d",
                       (int)st->precision);
+    if (st->gradient < 0 || st->gradient >= EC_N_GRADIENTS)
+        return R_FAIL(r, EC_EINVAL, "settings: unknown gradient %d",
+                      (int)st->gradient);
     fr->interp = st->interp;
     fr->precision = st->precision;
+    fr->gradient = st->gradient;
     /* the SIMD kernels serve trilinear float; nearest and double run the
      * scalar reference kernels (march.c) */
     if (st->interp == EC_INTERP_NEAREST) {

@@ -90,11 +90,12 @@ typedef struct ec__kern {
      * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
     uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
                        int32_t k0, int32_t n, float *val, float *alpha);
-    /* Colour of the m samples k0 + lane[j] (values val[lane[j]]): TF
-     * colour, shaded when fr->shade.on; rgb[c * EC__BATCH + j]. */
+    /* Colour of the m samples ks[j] (1 <= m <= EC__BATCH, values
+     * val[j]): TF colour, shaded when fr->shade.on with the gradient
+     * fr->gradient; rgb[c * EC__BATCH + j]. */
     void (*shade)(const struct ec__frame *fr, const struct ec__ray *r,
-                  int32_t k0, int32_t m, const int32_t *lane,
-                  const float *val, float *rgb);
+                  int32_t m, const int32_t *ks, const float *val,
+                  float *rgb);
 } ec__kern;
 
 /* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
@@ -128,6 +129,7 @@ typedef struct ec__frame {
     int32_t interp;        /* EC_INTERP_* */
     int32_t precision;     /* EC_PRECISION_*: double composites in
                               ec__march's double branch */
+    int32_t gradient;      /* EC_GRADIENT_* of shading */
     unsigned mflags;       /* added to every march: EC__M_ALPHA without an
                               RGBA output, and EC__M_FIRST too when no
                               opacity is wanted (rays stop at their first
@@ -185,7 +187,6 @@ typedef struct ec__ray_out {
 
 enum {
     EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
-    EC__M_CELLS = 2,       /* jump over transparent cells */
     EC__M_FIRST = 4,       /* stop at the first non-empty sample (k_stop
                               is the sample after it) */
     EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */

@@ -272,7 +272,7 @@ assert d["frames"][0]["levels"][0]["interval"] == 4' "$T/prev.json" 2>"$T/err" &
 # shellcheck disable=SC2086
 if run "--method distance --compare brute" "$R" $BASE --path "$PATHF" --frames 2 \
     --method distance --compare brute --stats "$T/d.json"; then
-    if grep -Eq '^endocast-render: 2 frames 48x40 distance: .*distance map [0-9.]+ ms [0-9.]+ MiB.*images identical: yes$' "$T/out"; then
+    if grep -Eq '^endocast-render: 2 frames 48x40 distance, gradient voxel: .*distance map [0-9.]+ ms [0-9.]+ MiB.*images identical: yes$' "$T/out"; then
         ok "distance summary"
     else
         bad "distance summary: $(cat "$T/out")"
@@ -286,6 +286,31 @@ assert d["totals"]["identical_frames"] == 2
 ' "$T/d.json" 2>"$T/err"; then ok "distance stats JSON"; else bad "distance stats JSON"; fi
     fi
 fi
+
+# gradient modes: each is lossless within itself, the modes differ from
+# one another, the stats name the mode, and --compare-gradient compares
+# against another mode (never "identical" then)
+for g in field voxel cell; do
+    # shellcheck disable=SC2086
+    if run "--gradient $g --compare brute" "$R" $BASE --path "$PATHF" --frames 2 \
+        --gradient $g --compare brute --stats "$T/g_$g.json"; then
+        grep -q "gradient $g: .*images identical: yes\$" "$T/out" ||
+            bad "--gradient $g: progressive != brute: $(cat "$T/out")"
+        grep -q "\"gradient\": \"$g\"" "$T/g_$g.json" || bad "--gradient $g: stats key"
+        grep -q '"gradient_bytes": 0' "$T/g_$g.json" || bad "--gradient $g: gradient_bytes"
+    fi
+    # shellcheck disable=SC2086
+    run "--gradient $g frame" "$R" $BASE $cam --gradient $g --out "$T/grad_$g.png"
+done
+if cmp -s "$T/grad_field.png" "$T/grad_cell.png"; then bad "cell image equals field"; else ok "cell differs from field"; fi
+if cmp -s "$T/grad_voxel.png" "$T/a.png"; then ok "default gradient is voxel"; else bad "default image differs from --gradient voxel"; fi
+# shellcheck disable=SC2086
+if run "--compare-gradient" "$R" $BASE $cam --gradient cell --compare brute --compare-gradient field; then
+    grep -q 'brute --gradient field [0-9.]* ms.*images identical: no' "$T/out" ||
+        bad "--compare-gradient summary: $(cat "$T/out")"
+fi
+# shellcheck disable=SC2086
+fails "--gradient bogus" 2 "$R" $BASE $cam --gradient bogus
 
 # Raw input: cut the attached data out of the NRRD when it is raw encoded.
 hdr=$(awk '/^$/ { exit } { print }' "$V" 2>/dev/null)

@@ -143,6 +143,7 @@ static void print_case(const lcase *c)
                   (int)c->st.shade, (double)c->st.ka, (double)c->st.kd,
                   (double)c->st.ks, (double)c->st.shininess, (double)c->st.k1,
                   (double)c->st.k2, (int)c->rerender, (int)c->variant);
+    print_message("  gradient %s\n", ec_gradient_name(c->st.gradient));
 }
 
 /* Piecewise-linear node opacity (for choosing background/feature values). */
@@ -812,6 +813,8 @@ static void gen_case(lcase *c, int32_t index, uint64_t base)
     c->knob_prec = rp(&r, 0.4) ? EC_PRECISION_DOUBLE : EC_PRECISION_FLOAT;
     c->knob_shade = rp(&r, 0.5) ? c->st.shade : !c->st.shade;
     c->knob_out = ri(&r, 0, 3);
+    /* the gradient modes in turn (not drawn, so the cases stay the same) */
+    c->st.gradient = (int32_t)(c->index % EC_N_GRADIENTS);
 }
 
 /* ----------------------------------------------------------- running */

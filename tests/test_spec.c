@@ -7,6 +7,7 @@
  * in the operation order the SPEC gives), never copied from the library.
  */
 #include "ec_test.h"
+#include "gradient.h"
 #include <float.h>
 
 /* ------------------------------------------------------------ helpers */
@@ -141,7 +142,7 @@ static void rtf_eval(const rtf *T, float v, float out[4])
 
 typedef struct rset {
     float dt, eps, tmax;
-    int32_t shade;
+    int32_t shade, gradient;
     float ka, kd, ks, sh, k1, k2;
 } rset;
 
@@ -151,12 +152,60 @@ static void rset_from(rset *r, const ec_settings *s, float dt)
     r->eps = s->ert_eps;
     r->tmax = s->t_max;
     r->shade = s->shade;
+    r->gradient = s->gradient;
     r->ka = s->ka;
     r->kd = s->kd;
     r->ks = s->ks;
     r->sh = s->shininess;
     r->k1 = s->k1;
     r->k2 = s->k2;
+}
+
+/* SPEC 4 voxel (D at the corners, clamped indices, then SPEC 1's lerps)
+ * and cell (corner differences, then two lerps) gradients. */
+static void ref_grad_cellwise(const rvol *V, int32_t mode, const float u[3],
+                              float g[3])
+{
+    int32_t i0[3], a, q;
+    float f[3], D[3][8];
+    for (a = 0; a < 3; a++) {
+        int32_t i = (int32_t)floorf(u[a]);
+        if (i > V->n[a] - 2) i = V->n[a] - 2;
+        i0[a] = i;
+        f[a] = u[a] - (float)i;
+    }
+    for (q = 0; q < 8; q++) {
+        int32_t p[3];
+        p[0] = i0[0] + (q & 1);
+        p[1] = i0[1] + ((q >> 1) & 1);
+        p[2] = i0[2] + (q >> 2);
+        for (a = 0; a < 3; a++) {
+            int32_t hi[3], lo[3];
+            memcpy(hi, p, sizeof hi);
+            memcpy(lo, p, sizeof lo);
+            if (mode == EC_GRADIENT_VOXEL) {
+                hi[a] = p[a] + 1 < V->n[a] ? p[a] + 1 : V->n[a] - 1;
+                lo[a] = p[a] - 1 > 0 ? p[a] - 1 : 0;
+            } else {
+                hi[a] = i0[a] + 1;
+                lo[a] = i0[a];
+            }
+            D[a][q] = rv_at(V, hi[0], hi[1], hi[2]) - rv_at(V, lo[0], lo[1], lo[2]);
+        }
+    }
+    if (mode == EC_GRADIENT_VOXEL) {
+        for (a = 0; a < 3; a++) {
+            const float *c = D[a];
+            float y0 = lerpf(lerpf(c[0], c[1], f[0]), lerpf(c[2], c[3], f[0]), f[1]);
+            float y1 = lerpf(lerpf(c[4], c[5], f[0]), lerpf(c[6], c[7], f[0]), f[1]);
+            g[a] = lerpf(y0, y1, f[2]) / (2.0f * V->s[a]);
+        }
+    } else {
+        /* D[a] is constant along a; lerp over the other two in order */
+        g[0] = lerpf(lerpf(D[0][0], D[0][2], f[1]), lerpf(D[0][4], D[0][6], f[1]), f[2]) / V->s[0];
+        g[1] = lerpf(lerpf(D[1][0], D[1][1], f[0]), lerpf(D[1][4], D[1][5], f[0]), f[2]) / V->s[1];
+        g[2] = lerpf(lerpf(D[2][0], D[2][1], f[0]), lerpf(D[2][2], D[2][3], f[0]), f[1]) / V->s[2];
+    }
 }
 
 /* SPEC 4 headlight shading at voxel coordinate u. */
@@ -170,16 +219,19 @@ static void ref_shade(const rvol *V, const rset *S, const float u[3],
         memcpy(out, rgb, 3 * sizeof(float));
         return;
     }
-    for (a = 0; a < 3; a++) {
-        float up[3], um[3];
-        memcpy(up, u, sizeof up);
-        memcpy(um, u, sizeof um);
-        up[a] = u[a] + 1.0f;
-        if (up[a] > (float)(V->n[a] - 1)) up[a] = (float)(V->n[a] - 1);
-        um[a] = u[a] - 1.0f;
-        if (um[a] < 0.0f) um[a] = 0.0f;
-        g[a] = (ref_tri(V, up) - ref_tri(V, um)) / (2.0f * V->s[a]);
-    }
+    if (S->gradient == EC_GRADIENT_FIELD)
+        for (a = 0; a < 3; a++) {
+            float up[3], um[3];
+            memcpy(up, u, sizeof up);
+            memcpy(um, u, sizeof um);
+            up[a] = u[a] + 1.0f;
+            if (up[a] > (float)(V->n[a] - 1)) up[a] = (float)(V->n[a] - 1);
+            um[a] = u[a] - 1.0f;
+            if (um[a] < 0.0f) um[a] = 0.0f;
+            g[a] = (ref_tri(V, up) - ref_tri(V, um)) / (2.0f * V->s[a]);
+        }
+    else
+        ref_grad_cellwise(V, S->gradient, u, g);
     gl = sqrtf(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     if (gl == 0.0f) {
         for (c = 0; c < 3; c++) out[c] = rgb[c] * (S->ka + S->kd);
@@ -1299,7 +1351,7 @@ typedef struct ref_case {
     float sp[3], org[3];
     ec_camera cam;
     int32_t w, h;
-    int32_t shade;
+    int32_t shade, gradient;
     float k1, k2, step, eps, tmax;
 } ref_case;
 
@@ -1365,6 +1417,7 @@ static void run_ref_case(ec_ctx *ctx, const ref_case *rc_)
         st.ert_eps = rc_->eps;
         st.t_max = rc_->tmax;
         st.ns = 2;
+        st.gradient = rc_->gradient;
         rset_from(&R, &st, dt);
         scene_run(&s, &rc_->cam, &st, NULL);
         rgba = ec_render_output(s.r, EC_OUT_RGBA);
@@ -1449,6 +1502,65 @@ static void test_reference_renders(void **state)
     set_cam(&c.cam, -3.0f, 9.0f, 5.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 75.0f);
     c.w = 5; c.h = 5;
     run_ref_case(*state, &c);
+    /* the other gradient modes on the first and last scenes */
+    for (c.gradient = EC_GRADIENT_FIELD; c.gradient < EC_N_GRADIENTS; c.gradient++) {
+        run_ref_case(*state, &c);
+        c.type = EC_U8;
+        set_cam(&c.cam, 3.5f, 8.0f, -12.0f, 0.1f, -0.05f, 1.0f, 0.0f, 1.0f, 0.1f, 60.0f);
+        c.w = 7; c.h = 5;
+        run_ref_case(*state, &c);
+        c.type = EC_U16;
+        set_cam(&c.cam, -3.0f, 9.0f, 5.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 75.0f);
+        c.w = 5; c.h = 5;
+    }
+}
+
+/* Hand-computed gradients of the three modes (SPEC 4) on v = i^2 + 2 j^2 +
+ * 8 k, 5x3x2 voxels, spacing (1, 2, 0.5), at points on and off the
+ * borders. Every operation is exact here, so the values are too:
+ *   P1 = (0.5, 1.5, 0.25): x from the low border (v(-1) clamps to v(0)),
+ *     y up to the top (v(3) clamps to v(2)), z over both (nz = 2).
+ *     field = voxel: D_x = (1, 4) lerp 0.5 = 2.5 / 2; D_y = (8, 6) -> 7 / 4;
+ *     D_z = 8 / 1. cell: (1 / 1, 6 / 2, 8 / 0.5).
+ *   P2 = (2.25, 0.5, 1): interior x, low y, the top z face (k0 = 0, f = 1).
+ *     field = voxel: D_x = (8, 12) -> 9 / 2; D_y = (2, 8) -> 5 / 4;
+ *     D_z = 8 / 1. cell: (5, 2 / 2, 16). */
+static void test_gradient_modes(void **state)
+{
+    static const float sp[3] = {1.0f, 2.0f, 0.5f};
+    static const float pts[2][3] = {{0.5f, 1.5f, 0.25f}, {2.25f, 0.5f, 1.0f}};
+    static const float want[2][3][3] = {
+        /* field, voxel, cell */
+        {{1.25f, 1.75f, 8.0f}, {1.25f, 1.75f, 8.0f}, {1.0f, 3.0f, 16.0f}},
+        {{4.5f, 1.25f, 8.0f}, {4.5f, 1.25f, 8.0f}, {5.0f, 1.0f, 16.0f}}};
+    static const int32_t types[4] = {EC_U8, EC_U16, EC_I16, EC_F32};
+    float vals[5 * 3 * 2];
+    int32_t i, j, k, t, p, m;
+    for (k = 0; k < 2; k++)
+        for (j = 0; j < 3; j++)
+            for (i = 0; i < 5; i++) vals[i + 5 * (j + 3 * k)] = (float)(i * i + 2 * j * j + 8 * k);
+    for (t = 0; t < 4; t++) {
+        ec_volume *vol = mkvol(*state, types[t], 5, 3, 2, sp, NULL, vals);
+        for (p = 0; p < 2; p++)
+            for (m = 0; m < EC_N_GRADIENTS; m++) {
+                float g[3];
+                ec__grad_ty(vol, vol->type, m, pts[p], g);
+                if (g[0] != want[p][m][0] || g[1] != want[p][m][1] || g[2] != want[p][m][2])
+                    fail_msg("type %d point %d gradient %s: (%.9g %.9g %.9g), want (%g %g %g)",
+                             (int)types[t], (int)p, ec_gradient_name(m), (double)g[0],
+                             (double)g[1], (double)g[2], (double)want[p][m][0],
+                             (double)want[p][m][1], (double)want[p][m][2]);
+            }
+        ec_volume_destroy(vol);
+    }
+    {
+        int32_t g;
+        assert_int_equal(ec_gradient_from_name("cell", &g), EC_OK);
+        assert_int_equal(g, EC_GRADIENT_CELL);
+        assert_int_equal(ec_gradient_from_name("voxels", &g), EC_EINVAL);
+        assert_null(ec_gradient_name(EC_N_GRADIENTS));
+        assert_string_equal(ec_gradient_name(EC_GRADIENT_FIELD), "field");
+    }
 }
 
 int main(void)
@@ -1468,6 +1580,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_ert, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_shade_direct, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_shade_render, setup_ctx, teardown_ctx),
+        cmocka_unit_test_setup_teardown(test_gradient_modes, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_depth_slab, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_reference_renders, setup_ctx, teardown_ctx),
     };

@@ -26,6 +26,8 @@
  * KSMALL(type).
  */
 
+#include "gradient.h"
+
 typedef struct kvec3 {
     VF x, y, z;
 } kvec3;
@@ -41,8 +43,9 @@ EC_INLINE VI kcell(VF u, int32_t n)
     return VI_MIN(VI_CVTT(u), VI_SET1(n - 2));
 }
 
-EC_INLINE VF ktri(const ec_volume *v, const int32_t type, VF ux, VF uy,
-                  VF uz)
+/* The 8 corners c[x + 2y + 4z] of the cells of u and the fractions. */
+EC_INLINE void kcorners(const ec_volume *v, const int32_t type, VF ux, VF uy,
+                        VF uz, VF c[8], VF *fxo, VF *fyo, VF *fzo)
 {
     const unsigned char *b = v->data;
     const int32_t row = (int32_t)v->row, sl = (int32_t)v->slice;
@@ -105,9 +108,21 @@ EC_INLINE VF ktri(const ec_volume *v, const int32_t type, VF ux, VF uy,
         c6 = VF_FROMBITS(VGATHER(b, o3));
         c7 = VF_FROMBITS(VGATHER(b, VI_ADD(o3, four)));
     }
+    c[0] = c0; c[1] = c1; c[2] = c2; c[3] = c3;
+    c[4] = c4; c[5] = c5; c[6] = c6; c[7] = c7;
+    *fxo = fx;
+    *fyo = fy;
+    *fzo = fz;
+}
+
+EC_INLINE VF ktri(const ec_volume *v, const int32_t type, VF ux, VF uy,
+                  VF uz)
+{
+    VF c[8], fx, fy, fz;
+    kcorners(v, type, ux, uy, uz, c, &fx, &fy, &fz);
     {
-        VF x00 = klerp(c0, c1, fx), x10 = klerp(c2, c3, fx);
-        VF x01 = klerp(c4, c5, fx), x11 = klerp(c6, c7, fx);
+        VF x00 = klerp(c[0], c[1], fx), x10 = klerp(c[2], c[3], fx);
+        VF x01 = klerp(c[4], c[5], fx), x11 = klerp(c[6], c[7], fx);
         VF y0 = klerp(x00, x10, fy), y1 = klerp(x01, x11, fy);
         return klerp(y0, y1, fz);
     }
@@ -182,9 +197,78 @@ EC_INLINE VF kpow_int(VF c, int32_t n)
     return r;
 }
 
-EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
-                         int32_t m, const int32_t *lane, const float *val,
-                         float *rgb, const int32_t type)
+/* SPEC 4 field gradient: six trilinear values. */
+EC_INLINE void kgrad_field(const ec_volume *v, const int32_t type, kvec3 u,
+                           VF g[3])
+{
+    const VF zero = VF_SET1(0.0f), one = VF_SET1(1.0f);
+    int a;
+    for (a = 0; a < 3; a++) {
+        VF ua = a == 0 ? u.x : (a == 1 ? u.y : u.z);
+        VF hi = VF_SET1((float)(v->n[a] - 1));
+        VF p = VF_ADD(ua, one), s = VF_SUB(ua, one), fp, fq;
+        p = VF_BLEND(p, hi, VF_CMPGT(p, hi));
+        s = VF_BLEND(s, zero, VF_CMPLT(s, zero));
+        if (a == 0) {
+            fp = ktri(v, type, p, u.y, u.z);
+            fq = ktri(v, type, s, u.y, u.z);
+        } else if (a == 1) {
+            fp = ktri(v, type, u.x, p, u.z);
+            fq = ktri(v, type, u.x, s, u.z);
+        } else {
+            fp = ktri(v, type, u.x, u.y, p);
+            fq = ktri(v, type, u.x, u.y, s);
+        }
+        g[a] = VF_DIV(VF_SUB(fp, fq), VF_SET1(2.0f * v->s[a]));
+    }
+}
+
+/* SPEC 4 cell gradient (ec__grad_cell_c, lane by lane). */
+EC_INLINE void kgrad_cell(const ec_volume *v, const int32_t type, kvec3 u,
+                          VF g[3])
+{
+    VF c[8], fx, fy, fz;
+    kcorners(v, type, u.x, u.y, u.z, c, &fx, &fy, &fz);
+    g[0] = VF_DIV(klerp(klerp(VF_SUB(c[1], c[0]), VF_SUB(c[3], c[2]), fy),
+                        klerp(VF_SUB(c[5], c[4]), VF_SUB(c[7], c[6]), fy), fz),
+                  VF_SET1(v->s[0]));
+    g[1] = VF_DIV(klerp(klerp(VF_SUB(c[2], c[0]), VF_SUB(c[3], c[1]), fx),
+                        klerp(VF_SUB(c[6], c[4]), VF_SUB(c[7], c[5]), fx), fz),
+                  VF_SET1(v->s[1]));
+    g[2] = VF_DIV(klerp(klerp(VF_SUB(c[4], c[0]), VF_SUB(c[5], c[1]), fx),
+                        klerp(VF_SUB(c[6], c[2]), VF_SUB(c[7], c[3]), fx), fy),
+                  VF_SET1(v->s[2]));
+}
+
+/* SPEC 4 voxel gradient: the 32 voxels of each lane are read with scalar
+ * loads (ec__grad_voxel_ty, the scalar definition itself), cheaper than
+ * gathers for reads that come in short rows. */
+EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
+                           VF g[3])
+{
+    float ux[W], uy[W], uz[W], gx[W], gy[W], gz[W];
+    int q;
+    VF_STORE(ux, u.x);
+    VF_STORE(uy, u.y);
+    VF_STORE(uz, u.z);
+    for (q = 0; q < W; q++) {
+        float uq[3], gq[3];
+        uq[0] = ux[q];
+        uq[1] = uy[q];
+        uq[2] = uz[q];
+        ec__grad_voxel_ty(v, type, uq, gq);
+        gx[q] = gq[0];
+        gy[q] = gq[1];
+        gz[q] = gq[2];
+    }
+    g[0] = VF_LOAD(gx);
+    g[1] = VF_LOAD(gy);
+    g[2] = VF_LOAD(gz);
+}
+
+EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,
+                         const int32_t *ks, const float *val, float *rgb,
+                         const int32_t type)
 {
     const ec_volume *v = fr->vol;
     const ec__shade *sh = &fr->shade;
@@ -196,8 +280,8 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
         VI eo;
         kvec3 u;
         for (q = 0; q < W; q++) {
-            int32_t l = lane[j + q < m ? j + q : m - 1];
-            ki[q] = k0 + l;
+            int32_t l = j + q < m ? j + q : m - 1;
+            ki[q] = ks[l];
             vi[q] = val[l];
         }
         u = kcoord(fr, r, VI_LOAD(ki), &t);
@@ -209,24 +293,9 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
             VF g[3], gg, pos, c, f, spec, f0;
             const VF zero = VF_SET1(0.0f), one = VF_SET1(1.0f);
             int a;
-            for (a = 0; a < 3; a++) {
-                VF ua = a == 0 ? u.x : (a == 1 ? u.y : u.z);
-                VF hi = VF_SET1((float)(v->n[a] - 1));
-                VF p = VF_ADD(ua, one), s = VF_SUB(ua, one), fp, fq;
-                p = VF_BLEND(p, hi, VF_CMPGT(p, hi));
-                s = VF_BLEND(s, zero, VF_CMPLT(s, zero));
-                if (a == 0) {
-                    fp = ktri(v, type, p, u.y, u.z);
-                    fq = ktri(v, type, s, u.y, u.z);
-                } else if (a == 1) {
-                    fp = ktri(v, type, u.x, p, u.z);
-                    fq = ktri(v, type, u.x, s, u.z);
-                } else {
-                    fp = ktri(v, type, u.x, u.y, p);
-                    fq = ktri(v, type, u.x, u.y, s);
-                }
-                g[a] = VF_DIV(VF_SUB(fp, fq), VF_SET1(2.0f * v->s[a]));
-            }
+            if (fr->gradient == EC_GRADIENT_VOXEL) kgrad_voxel(v, type, u, g);
+            else if (fr->gradient == EC_GRADIENT_CELL) kgrad_cell(v, type, u, g);
+            else kgrad_field(v, type, u, g);
             gg = VF_ADD(VF_ADD(VF_MUL(g[0], g[0]), VF_MUL(g[1], g[1])),
                         VF_MUL(g[2], g[2]));
             pos = VF_CMPGT(gg, zero);
@@ -283,15 +352,14 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t k0,
         return ksample_ty(fr, r, k0, n, val, alpha, type);                 \
     }                                                                      \
     static void KNAME(shade_##name)(const ec__frame *fr, const ec__ray *r, \
-                                    int32_t k0, int32_t m,                 \
-                                    const int32_t *lane, const float *val, \
-                                    float *rgb)                            \
+                                    int32_t m, const int32_t *ks,          \
+                                    const float *val, float *rgb)          \
     {                                                                      \
         if (KSMALL_OK(m)) {                                                \
-            KSMALL(type)->shade(fr, r, k0, m, lane, val, rgb);             \
+            KSMALL(type)->shade(fr, r, m, ks, val, rgb);                   \
             return;                                                        \
         }                                                                  \
-        kshade_ty(fr, r, k0, m, lane, val, rgb, type);                     \
+        kshade_ty(fr, r, m, ks, val, rgb, type);                           \
     }
 KDEFINE(u8, EC_U8)
 KDEFINE(u16, EC_U16)
