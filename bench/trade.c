@@ -42,36 +42,46 @@ typedef struct setting {
     int32_t interp, precision, shade, method, ns, max_level;
     uint32_t outputs;       /* EC_OUT_* of the renderer used */
     int diff_png;           /* write the worst frame's difference image */
+    int32_t grad;           /* 0: the library's default gradient, else
+                               1 + EC_GRADIENT_* */
 } setting;
 
 /* The grid: one factor at a time from the default, plus a few
  * combinations meant for previews. */
 static const setting grid[] = {
-    {"default", "default", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"step0.25", "step", 0.25f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"step1", "step", 1.0f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"step2", "step", 2.0f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"step4", "step", 4.0f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 1},
-    {"eps0", "eps", 0.5f, 0.0f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"eps0.02", "eps", 0.5f, 0.02f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"eps0.1", "eps", 0.5f, 0.1f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 1},
-    {"nearest", "interp", 0.5f, 1.0f / 256, 1, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 1},
-    {"nearest_step1", "interp", 1.0f, 1.0f / 256, 1, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"double", "precision", 0.5f, 1.0f / 256, 0, 1, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"paper", "method", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE_PAPER, 4, -1, 0, 0},
-    {"ns4_L0", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, 0, 0, 0},
-    {"ns4_L1", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, 1, 0, 0},
-    {"ns8_L0", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 8, 0, 0, 1},
-    {"ns8_L1", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 8, 1, 0, 0},
-    {"ns8_L2", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 8, 2, 0, 0},
-    {"step1_eps0.02", "combo", 1.0f, 0.02f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0},
-    {"step2_eps0.1_ns8_L1", "combo", 2.0f, 0.1f, 0, 0, 1, EC_PROGRESSIVE, 8, 1, 0, 1},
+    {"default", "default", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"step0.25", "step", 0.25f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"step1", "step", 1.0f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"step2", "step", 2.0f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"step4", "step", 4.0f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 1, 0},
+    {"eps0", "eps", 0.5f, 0.0f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"eps0.02", "eps", 0.5f, 0.02f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"eps0.1", "eps", 0.5f, 0.1f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 1, 0},
+    {"nearest", "interp", 0.5f, 1.0f / 256, 1, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 1, 0},
+    {"nearest_step1", "interp", 1.0f, 1.0f / 256, 1, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"double", "precision", 0.5f, 1.0f / 256, 0, 1, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"grad_field", "gradient", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0,
+     1 + EC_GRADIENT_FIELD},
+    {"grad_voxel", "gradient", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0,
+     1 + EC_GRADIENT_VOXEL},
+    {"grad_cell", "gradient", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 1,
+     1 + EC_GRADIENT_CELL},
+    {"brute_field", "gradient", 0.5f, 1.0f / 256, 0, 0, 1, EC_BRUTE, 4, -1, 0, 0,
+     1 + EC_GRADIENT_FIELD},
+    {"paper", "method", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE_PAPER, 4, -1, 0, 0, 0},
+    {"ns4_L0", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, 0, 0, 0, 0},
+    {"ns4_L1", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, 1, 0, 0, 0},
+    {"ns8_L0", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 8, 0, 0, 1, 0},
+    {"ns8_L1", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 8, 1, 0, 0, 0},
+    {"ns8_L2", "preview", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 8, 2, 0, 0, 0},
+    {"step1_eps0.02", "combo", 1.0f, 0.02f, 0, 0, 1, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
+    {"step2_eps0.1_ns8_L1", "combo", 2.0f, 0.1f, 0, 0, 1, EC_PROGRESSIVE, 8, 1, 0, 1, 0},
     /* asking for less: compared on A and Z */
-    {"shade_off", "outputs", 0.5f, 1.0f / 256, 0, 0, 0, EC_PROGRESSIVE, 4, -1, 0, 0},
+    {"shade_off", "outputs", 0.5f, 1.0f / 256, 0, 0, 0, EC_PROGRESSIVE, 4, -1, 0, 0, 0},
     {"alpha_only", "outputs", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1,
-     EC_OUT_ALPHA, 0},
+     EC_OUT_ALPHA, 0, 0},
     {"depth_only", "outputs", 0.5f, 1.0f / 256, 0, 0, 1, EC_PROGRESSIVE, 4, -1,
-     EC_OUT_DEPTH, 0},
+     EC_OUT_DEPTH, 0, 0},
 };
 #define NSET ((int)(sizeof grid / sizeof grid[0]))
 
@@ -222,6 +232,7 @@ static void settings_of(const scene *sc, const setting *s, ec_settings *st)
     st->precision = s->precision;
     st->shade = s->shade;
     st->max_level = s->max_level;
+    if (s->grad > 0) st->gradient = s->grad - 1;
 }
 
 /* Best of reps runs; returns ms, fills *samples. */
@@ -322,6 +333,7 @@ int main(int argc, char **argv)
         st.step = 0.125f * sc.s_min;
         st.ert_eps = 0.0f;
         st.precision = EC_PRECISION_DOUBLE;
+        st.gradient = EC_GRADIENT_FIELD;
         for (f = 0; f < nf; f++) {
             ec_camera cam;
             uint64_t s;
@@ -401,13 +413,13 @@ int main(int argc, char **argv)
         fprintf(stderr, "trade: cannot write in %s\n", outdir);
         return 1;
     }
-    fprintf(csv, "scene,setting,group,step_vox,eps,interp,precision,shade,method,ns,"
+    fprintf(csv, "scene,setting,group,step_vox,eps,interp,precision,gradient,shade,method,ns,"
                  "max_level,outputs,frames,ms_median,ms_ratio,samples_per_frame,"
                  "compared,rmse,psnr_db,max_abs,share_gt1,share_gt8,a_rmse,"
                  "z_median_mm,z_max_mm,hit_mismatch_share\n");
     fprintf(md, "### %s (%dx%d, %d frames: every %d-th of the %d path cameras; "
                 "%d thread(s); each frame the best of %d runs; gold: step 1/8 "
-                "voxel, eps 0, trilinear, double)\n\n",
+                "voxel, eps 0, trilinear, double, gradient field)\n\n",
             name, (int)size, (int)size, (int)nf, (int)every, (int)sc.n_cams,
             (int)(threads < 1 ? 1 : threads), (int)reps);
     fprintf(md, "| setting | ms/frame | x default | samples/frame | compared | PSNR dB "
@@ -415,6 +427,12 @@ int main(int argc, char **argv)
                 "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     {
         double ms_def = median(ms[0], (size_t)nf);
+        int32_t def_grad;
+        {
+            ec_settings d;
+            ec_settings_init(&d);
+            def_grad = d.gradient;
+        }
         for (i = 0; i < NSET; i++) {
             const setting *s = &grid[i];
             err *e = &E[i];
@@ -432,10 +450,11 @@ int main(int argc, char **argv)
             snprintf(outs, sizeof outs, "%s",
                      s->outputs == EC_OUT_ALPHA ? "alpha"
                      : s->outputs == EC_OUT_DEPTH ? "depth" : "rgba+depth");
-            fprintf(csv, "%s,%s,%s,%g,%g,%s,%s,%d,%s,%d,%d,%s,%d,%.3f,%.3f,%.0f,%s,",
+            fprintf(csv, "%s,%s,%s,%g,%g,%s,%s,%s,%d,%s,%d,%d,%s,%d,%.3f,%.3f,%.0f,%s,",
                     name, s->id, s->group, (double)s->step_vox, (double)s->eps,
                     s->interp ? "nearest" : "trilinear",
-                    s->precision ? "double" : "float", (int)s->shade,
+                    s->precision ? "double" : "float",
+                    ec_gradient_name(s->grad > 0 ? s->grad - 1 : def_grad), (int)s->shade,
                     ec_method_name(s->method), (int)s->ns, (int)s->max_level, outs,
                     (int)nf, m, m / ms_def, smp[i], cmpd);
             if (s->outputs == EC_OUT_DEPTH)

@@ -836,7 +836,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     uint32_t samples = 0;
     int32_t qk[EC__BATCH], qn = 0;
     float qv[EC__BATCH], qw[EC__BATCH];
-    int colour;
+    int colour, was_empty = 1;
 
     flags |= fr->mflags;
     colour = !(flags & EC__M_ALPHA);
@@ -846,10 +846,13 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     o->k_dblock = -1;
     o->k_stop = k_out;
     while (k < k_out) {
-        float val[EC__BATCH], alpha[EC__BATCH];
-        int32_t lane[EC__BATCH], n, m, j;
+        float val[EC__BATCH_MAX], alpha[EC__BATCH_MAX];
+        int32_t lane[EC__BATCH_MAX], n, m, j, len;
         uint32_t mask;
-        if (flags & EC__M_DIST) {
+        /* a batch after one with non-empty samples lies at or just past
+         * a surface: evaluating it is exact and cheaper than looking up
+         * a jump that is rarely there */
+        if ((flags & EC__M_DIST) && was_empty) {
             /* distance map: jump from any transparent cell */
             float t = ec__sample_t(fr, k);
             int32_t c[3], D;
@@ -863,7 +866,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
                 continue;
             }
         }
-        if (skip) {
+        if (skip && was_empty) {
             const ec__class *cl = fr->cls;
             float t = ec__sample_t(fr, k);
             int32_t c[3];
@@ -882,8 +885,10 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
                 o->k_dblock = k;
         }
         if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
-        n = k_out - k < EC__BATCH ? k_out - k : EC__BATCH;
+        len = was_empty ? EC__BATCH_MAX : EC__BATCH;
+        n = k_out - k < len ? k_out - k : len;
         mask = kern->sample(fr, r, k, n, val, alpha);
+        was_empty = mask == 0;
         if (mask == 0) {
             samples += (uint32_t)n;
             k += n;

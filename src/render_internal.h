@@ -80,13 +80,16 @@ struct ec__ray;
 
 /* Samples are evaluated in batches of consecutive sample indices. */
 #define EC__BATCH 8
+/* A batch that follows an all-empty one is twice as long: two independent
+ * vectors in flight in empty space. */
+#define EC__BATCH_MAX 16
 
 /* Sampling kernels of one instruction set and scalar type. Each computes,
  * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
  * so every ISA gives the same bits. */
 typedef struct ec__kern {
     /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
-     * (1 <= n <= EC__BATCH, all inside the domain): val[i], alpha[i];
+     * (1 <= n <= EC__BATCH_MAX, all inside the domain): val[i], alpha[i];
      * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
     uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
                        int32_t k0, int32_t n, float *val, float *alpha);
