@@ -137,11 +137,11 @@ $(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
 $(O)/obj/src/simd/avx2.o $(O)/pic/src/simd/avx2.o: SIMD_FLAGS := -mavx2
 $(O)/obj/src/simd/avx2x4.o $(O)/pic/src/simd/avx2x4.o: SIMD_FLAGS := -mavx2
 
-$(O)/obj/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h src/simd/vec128.h include/endocast.h $(wildcard src/*.h)
+$(O)/obj/src/simd/%.o: src/simd/%.c $(wildcard src/simd/*.h) include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -c $< -o $@
 
-$(O)/pic/src/simd/%.o: src/simd/%.c src/simd/kern_impl.h src/simd/vec128.h include/endocast.h $(wildcard src/*.h)
+$(O)/pic/src/simd/%.o: src/simd/%.c $(wildcard src/simd/*.h) include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -fPIC -c $< -o $@
 

@@ -265,7 +265,7 @@ typedef struct rf_volume {
     const char *name;
     ec_volume *vol;
     ec__tfmap tf;
-    float *table;
+    float *table, *alpha2;
 } rf_volume;
 
 static int tfmap_of(ec_ctx *ctx, const ec_volume *vol, const float *nodes,
@@ -279,13 +279,16 @@ static int tfmap_of(ec_ctx *ctx, const ec_volume *vol, const float *nodes,
     if (ec_tf_create_from_nodes(ctx, nodes, n_nodes, 4096, 0.0f, &tf) != EC_OK)
         return 1;
     rv->table = malloc(sizeof(float) * 4 * (size_t)tf->m);
-    if (!rv->table) return 1;
+    rv->alpha2 = malloc(sizeof(float) * 2 * (size_t)tf->m);
+    if (!rv->table || !rv->alpha2) return 1;
     /* the march's default step, half the smallest spacing, for the
      * opacity correction; the kernel itself steps half a voxel */
     lref = tf->l_ref > 0.0f ? tf->l_ref : s;
     dt = 0.5 * s;
     ec__tf_correct(tf->rgba, tf->m, dt, lref, rv->table);
+    ec__tf_alpha_pairs(rv->table, tf->m, rv->alpha2);
     rv->tf.table = rv->table;
+    rv->tf.alpha2 = rv->alpha2;
     rv->tf.m = tf->m;
     rv->tf.lo = tf->lo;
     rv->tf.scale = (float)((double)(tf->m - 1) / ((double)tf->hi - (double)tf->lo));
@@ -364,6 +367,7 @@ static int bench_desc(ec_ctx *ctx, FILE *csv, const ec_volume_desc *vd,
     }
     ec_volume_destroy(rv->vol);
     free(rv->table);
+    free(rv->alpha2);
     return rc;
 }
 

@@ -194,10 +194,17 @@ struct ec_tf {
 void ec__tf_correct(const float *rgba, int32_t m, double dt, double l_ref,
                     float *out);
 
+/* The opacity pairs of a corrected table (ec__tfmap.alpha2): out[2i] =
+ * table[4i+3], out[2i+1] = table[4i+7] for i < m-1; out holds 2m floats. */
+void ec__tf_alpha_pairs(const float *table, int32_t m, float *out);
+
 /* The mapping parameters used by every method: x = (v - lo) * scale,
  * scale = (float)((m-1) / (hi-lo)) computed in double. */
 typedef struct ec__tfmap {
     const float *table;           /* corrected, m*4 */
+    const float *alpha2;          /* [2m], [2m+1]: opacities of entries m
+                                     and m+1 (m <= M-2), the pair one
+                                     lookup reads */
     int32_t m;
     float lo, scale, xmax;        /* xmax = m-1 */
 } ec__tfmap;

@@ -36,6 +36,7 @@ struct ec_render {
     double classify_ms;    /* classification time of the current frame */
     /* TF */
     float *tf_raw, *tf_table, *tf_tmp;
+    float *tf_alpha2;      /* opacity pairs of the corrected table */
     int32_t tf_m;
     float tf_lo, tf_hi, tf_lref;
     double tf_dt;          /* step the table is corrected for; 0 none */
@@ -97,6 +98,7 @@ static void free_buffers(ec_render *r)
     ec__free(c, r->tf_raw);
     ec__free(c, r->tf_table);
     ec__free(c, r->tf_tmp);
+    ec__free(c, r->tf_alpha2);
     ec__free(c, r->ws);
     ec__class_free(c, &r->cls);
     ec__dist_free(c, &r->dist);
@@ -226,7 +228,7 @@ const float *ec_render_output(const ec_render *r, uint32_t which)
 
 ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
 {
-    float *raw, *tab, *tmp;
+    float *raw, *tab, *tmp, *a2;
     int32_t *nzc, *zrun;
     size_t n;
     if (!r) return EC_EINVAL;
@@ -237,7 +239,9 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     tmp = (float *)ec__calloc(r->ctx, n, sizeof(float));
     nzc = (int32_t *)ec__calloc(r->ctx, (size_t)tf->m + 2, sizeof(int32_t));
     zrun = (int32_t *)ec__calloc(r->ctx, (size_t)tf->m, sizeof(int32_t));
-    if (!raw || !tab || !tmp || !nzc || !zrun) {
+    a2 = (float *)ec__calloc(r->ctx, 2 * (size_t)tf->m, sizeof(float));
+    if (!raw || !tab || !tmp || !nzc || !zrun || !a2) {
+        ec__free(r->ctx, a2);
         ec__free(r->ctx, zrun);
         ec__free(r->ctx, raw);
         ec__free(r->ctx, tab);
@@ -249,12 +253,14 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     ec__free(r->ctx, r->tf_raw);
     ec__free(r->ctx, r->tf_table);
     ec__free(r->ctx, r->tf_tmp);
+    ec__free(r->ctx, r->tf_alpha2);
     ec__free(r->ctx, r->cls.nzc);
     ec__free(r->ctx, r->cls.zrun);
     r->cls.zrun = zrun;
     r->tf_raw = raw;
     r->tf_table = tab;
     r->tf_tmp = tmp;
+    r->tf_alpha2 = a2;
     r->cls.nzc = nzc;
     r->tf_m = tf->m;
     r->tf_lo = tf->lo;
@@ -289,7 +295,9 @@ static void prepare_tf(ec_render *r, double dt, double lref)
         r->tf_tmp = x;
     }
     r->tf_dt = dt;
+    ec__tf_alpha_pairs(r->tf_table, r->tf_m, r->tf_alpha2);
     r->fr.tf.table = r->tf_table;
+    r->fr.tf.alpha2 = r->tf_alpha2;
     r->fr.tf.m = r->tf_m;
     r->fr.tf.lo = r->tf_lo;
     r->fr.tf.scale = (float)((double)(r->tf_m - 1) /

@@ -132,3 +132,14 @@ void ec__tf_correct(const float *rgba, int32_t m, double dt, double l_ref,
         out[4 * i + 3] = c;
     }
 }
+
+void ec__tf_alpha_pairs(const float *table, int32_t m, float *out)
+{
+    int32_t i;
+    for (i = 0; i + 1 < m; i++) {
+        out[2 * i] = table[4 * i + 3];
+        out[2 * i + 1] = table[4 * i + 7];
+    }
+    out[2 * (m - 1)] = table[4 * (m - 1) + 3];
+    out[2 * (m - 1) + 1] = 0.0f;
+}

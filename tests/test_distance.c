@@ -74,6 +74,7 @@ static size_t check_scene(ec_ctx *ctx, const scene *sc, size_t *nsat, size_t *n2
     assert_non_null(table);
     ec__tf_correct(tf->rgba, tf->m, 0.5, 1.0, table);
     map.table = table;
+    map.alpha2 = NULL; /* classification reads the table only */
     map.m = tf->m;
     map.lo = tf->lo;
     map.scale = (float)((double)(tf->m - 1) / ((double)tf->hi - (double)tf->lo));

@@ -41,6 +41,7 @@
 #define VF_LOAD _mm256_loadu_ps
 #define VF_STORE _mm256_storeu_ps
 #define VI_LOAD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
+#define VI_STORE(p, x) _mm256_storeu_si256((__m256i *)(void *)(p), (x))
 #define VIOTA _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)
 #define KNAME(x) avx2_##x
 #define KSMALL(type) ec__kern_avx2x4(type)

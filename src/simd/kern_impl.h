@@ -23,11 +23,12 @@
  * VF_SQRT VF_AND VF_BLEND(a, b, m) (m ? b : a) VF_CMPGT VF_CMPLT VF_CMPNEQ (unordered: true) VF_MASK VF_CVT
  * VI_CVTT VI_MIN VI_MAX VI_SUB VI_CMPGT VI_BLEND(a, b, m) VI_MUL VI_ADD
  * VI_AND VI_SRLI VI_SRAI VI_SLLI VF_FROMBITS
- * VF_LOAD VF_STORE VI_LOAD VGATHER(base, off) VIOTA KNAME(x); optional
+ * VF_LOAD VF_STORE VI_LOAD VI_STORE VGATHER(base, off) VIOTA KNAME(x); optional
  * KSMALL(type).
  */
 
 #include "gradient.h"
+#include "simd/grad_rows.h"
 
 typedef struct kvec3 {
     VF x, y, z;
@@ -152,6 +153,72 @@ EC_INLINE VF ktf_chan(const ec__tfmap *t, VI eoff, VF w, int32_t c)
     return VF_ADD(VF_MUL(VF_SUB(VF_SET1(1.0f), w), e0), VF_MUL(w, e1));
 }
 
+/* Channel 3 (opacity), as ktf_chan computes it, from the pair table:
+ * one 8-byte load a lane instead of two gathers. */
+EC_INLINE VF ktf_alpha(const ec__tfmap *t, VI eoff, VF w)
+{
+    const float *a2 = t->alpha2;
+    int32_t eo[W], g;
+    __m128 e0[W / 4], e1[W / 4];
+    VI_STORE(eo, eoff);
+    for (g = 0; g < W / 4; g++) {
+        /* eo = 16 m: the pair sits at float 2 m = eo / 8 */
+        __m128 p01 = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(),
+                          (const __m64 *)(const void *)(a2 + (eo[4 * g] >> 3))),
+                          (const __m64 *)(const void *)(a2 + (eo[4 * g + 1] >> 3)));
+        __m128 p23 = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(),
+                          (const __m64 *)(const void *)(a2 + (eo[4 * g + 2] >> 3))),
+                          (const __m64 *)(const void *)(a2 + (eo[4 * g + 3] >> 3)));
+        e0[g] = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(2, 0, 2, 0));
+        e1[g] = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(3, 1, 3, 1));
+    }
+    {
+#if W == 8
+        VF a0 = _mm256_set_m128(e0[1], e0[0]), a1 = _mm256_set_m128(e1[1], e1[0]);
+#else
+        VF a0 = e0[0], a1 = e1[0];
+#endif
+        return VF_ADD(VF_MUL(VF_SUB(VF_SET1(1.0f), w), a0), VF_MUL(w, a1));
+    }
+}
+
+/* The colour channels of the interpolated entries, as ktf_chan computes
+ * them, from one 16-byte load of each entry per lane and 4x4 transposes
+ * instead of six gathers. */
+EC_INLINE void ktf_rgb(const ec__tfmap *t, VI eoff, VF w, VF col[3])
+{
+    const unsigned char *tb = (const unsigned char *)t->table;
+    int32_t eo[W], g;
+    float wl[W];
+    __m128 r[W / 4], gg[W / 4], b[W / 4];
+    VI_STORE(eo, eoff);
+    VF_STORE(wl, w);
+    for (g = 0; g < W / 4; g++) {
+        __m128 c[4];
+        int q;
+        for (q = 0; q < 4; q++) {
+            const float *e = (const float *)(const void *)(tb + eo[4 * g + q]);
+            __m128 wq = _mm_set1_ps(wl[4 * g + q]);
+            c[q] = _mm_add_ps(_mm_mul_ps(_mm_sub_ps(_mm_set1_ps(1.0f), wq),
+                                         _mm_loadu_ps(e)),
+                              _mm_mul_ps(wq, _mm_loadu_ps(e + 4)));
+        }
+        _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);
+        r[g] = c[0];
+        gg[g] = c[1];
+        b[g] = c[2];
+    }
+#if W == 8
+    col[0] = _mm256_set_m128(r[1], r[0]);
+    col[1] = _mm256_set_m128(gg[1], gg[0]);
+    col[2] = _mm256_set_m128(b[1], b[0]);
+#else
+    col[0] = r[0];
+    col[1] = gg[0];
+    col[2] = b[0];
+#endif
+}
+
 /* Voxel coordinates of samples kk (as int32 lanes). */
 EC_INLINE kvec3 kcoord(const ec__frame *fr, const ec__ray *r, VI kk, VF *t)
 {
@@ -179,7 +246,7 @@ EC_INLINE uint32_t ksample_ty(const ec__frame *fr, const ec__ray *r,
         ktf_pos(&fr->tf, v, &eo, &w);
         VF a;
         VF_STORE(val + i, v);
-        a = ktf_chan(&fr->tf, eo, w, 3);
+        a = ktf_alpha(&fr->tf, eo, w);
         VF_STORE(alpha + i, a);
         mask |= (uint32_t)VF_MASK(VF_CMPNEQ(a, VF_SET1(0.0f))) << i;
     }
@@ -280,67 +347,18 @@ EC_INLINE VF klerp8(const VF c[8], VF fx, VF fy, VF fz)
     return klerp(klerp(x00, x10, fy), klerp(x01, x11, fy), fz);
 }
 
-/* SPEC 4 voxel gradient (ec__grad_voxel_ty, lane by lane): 20 pair reads
- * cover the 32 voxels, the differences are exact float subtractions of the
- * converted voxels, as in the scalar code. */
+/* SPEC 4 voxel gradient: rows instead of gathers (simd/grad_rows.h). */
 EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
                            VF g[3])
 {
-    const VI e = VI_SET1((int32_t)v->elem), row = VI_SET1((int32_t)v->row);
-    const VI sl = VI_SET1((int32_t)v->slice), one = VI_SET1(1);
-    const VI zero = VI_SET1(0);
-    VI ix = kcell(u.x, v->n[0]), iy = kcell(u.y, v->n[1]);
-    VI iz = kcell(u.z, v->n[2]);
-    VF fx = VF_SUB(u.x, VF_CVT(ix)), fy = VF_SUB(u.y, VF_CVT(iy));
-    VF fz = VF_SUB(u.z, VF_CVT(iz));
-    VI ox0 = VI_MUL(ix, e);
-    VI oxm = VI_MUL(VI_MAX(VI_SUB(ix, one), zero), e);
-    VI oxr = VI_MUL(VI_MIN(VI_ADD(ix, one), VI_SET1(v->n[0] - 2)), e);
-    VI oy[2], oz[2], oym, oyp, ozm, ozp;
-    VF c[8], dx[8], dy[8], dz[8];
-    int b, cc;
-    oy[0] = VI_MUL(iy, row);
-    oy[1] = VI_ADD(oy[0], row);
-    oz[0] = VI_MUL(iz, sl);
-    oz[1] = VI_ADD(oz[0], sl);
-    oym = VI_MUL(VI_MAX(VI_SUB(iy, one), zero), row);
-    oyp = VI_MUL(VI_MIN(VI_ADD(iy, VI_SET1(2)), VI_SET1(v->n[1] - 1)), row);
-    ozm = VI_MUL(VI_MAX(VI_SUB(iz, one), zero), sl);
-    ozp = VI_MUL(VI_MIN(VI_ADD(iz, VI_SET1(2)), VI_SET1(v->n[2] - 1)), sl);
-    for (cc = 0; cc < 2; cc++)
-        for (b = 0; b < 2; b++) {
-            VI yz = VI_ADD(oy[b], oz[cc]);
-            VF lm, l1, r0, rp;
-            int q = 2 * b + 4 * cc;
-            kpair(v, type, VI_ADD(ox0, yz), &c[q], &c[q + 1]);
-            kpair(v, type, VI_ADD(oxm, yz), &lm, &l1);
-            kpair(v, type, VI_ADD(oxr, yz), &r0, &rp);
-            (void)l1;
-            (void)r0;
-            dx[q] = VF_SUB(c[q + 1], lm);
-            dx[q + 1] = VF_SUB(rp, c[q]);
-        }
-    for (cc = 0; cc < 2; cc++) {
-        VF m0, m1, p0, p1;
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oym), oz[cc]), &m0, &m1);
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oyp), oz[cc]), &p0, &p1);
-        dy[4 * cc] = VF_SUB(c[2 + 4 * cc], m0);
-        dy[1 + 4 * cc] = VF_SUB(c[3 + 4 * cc], m1);
-        dy[2 + 4 * cc] = VF_SUB(p0, c[4 * cc]);
-        dy[3 + 4 * cc] = VF_SUB(p1, c[1 + 4 * cc]);
-    }
-    for (b = 0; b < 2; b++) {
-        VF m0, m1, p0, p1;
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[b]), ozm), &m0, &m1);
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[b]), ozp), &p0, &p1);
-        dz[2 * b] = VF_SUB(c[2 * b + 4], m0);
-        dz[1 + 2 * b] = VF_SUB(c[2 * b + 5], m1);
-        dz[2 * b + 4] = VF_SUB(p0, c[2 * b]);
-        dz[2 * b + 5] = VF_SUB(p1, c[2 * b + 1]);
-    }
-    g[0] = VF_DIV(klerp8(dx, fx, fy, fz), VF_SET1(2.0f * v->s[0]));
-    g[1] = VF_DIV(klerp8(dy, fx, fy, fz), VF_SET1(2.0f * v->s[1]));
-    g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
+    float ux[W], uy[W], uz[W], gx[W], gy[W], gz[W];
+    VF_STORE(ux, u.x);
+    VF_STORE(uy, u.y);
+    VF_STORE(uz, u.z);
+    grow_gradients(v, type, ux, uy, uz, W, gx, gy, gz);
+    g[0] = VF_LOAD(gx);
+    g[1] = VF_LOAD(gy);
+    g[2] = VF_LOAD(gz);
 }
 
 EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,
@@ -363,9 +381,7 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,
         }
         u = kcoord(fr, r, VI_LOAD(ki), &t);
         ktf_pos(&fr->tf, VF_LOAD(vi), &eo, &w);
-        col[0] = ktf_chan(&fr->tf, eo, w, 0);
-        col[1] = ktf_chan(&fr->tf, eo, w, 1);
-        col[2] = ktf_chan(&fr->tf, eo, w, 2);
+        ktf_rgb(&fr->tf, eo, w, col);
         if (sh->on) {
             VF g[3], gg, pos, c, f, spec, f0;
             const VF zero = VF_SET1(0.0f), one = VF_SET1(1.0f);

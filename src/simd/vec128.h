@@ -41,6 +41,7 @@
 #define VF_LOAD _mm_loadu_ps
 #define VF_STORE _mm_storeu_ps
 #define VI_LOAD(p) _mm_loadu_si128((const __m128i *)(const void *)(p))
+#define VI_STORE(p, x) _mm_storeu_si128((__m128i *)(void *)(p), (x))
 #define VIOTA _mm_setr_epi32(0, 1, 2, 3)
 
 #endif /* EC_SIMD_VEC128_H */
