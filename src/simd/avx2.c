@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * AVX2 sampling kernels: 8 lanes with hardware 32-bit gathers. Built with
- * -mavx2 only (no FMA), selected at run time from CPUID.
+ * AVX2 sampling kernels: 8 lanes, their voxel and table reads as 32-bit
+ * loads assembled into vectors. Built with -mavx2 only (no FMA), selected
+ * at run time from CPUID.
  */
 #include "render_internal.h"
 
@@ -27,10 +28,6 @@
 #define VF_CVT _mm256_cvtepi32_ps
 #define VI_CVTT _mm256_cvttps_epi32
 #define VI_MIN _mm256_min_epi32
-#define VI_MAX _mm256_max_epi32
-#define VI_SUB _mm256_sub_epi32
-#define VI_CMPGT _mm256_cmpgt_epi32
-#define VI_BLEND(a, b, m) _mm256_blendv_epi8((a), (b), (m))
 #define VI_MUL _mm256_mullo_epi32
 #define VI_ADD _mm256_add_epi32
 #define VI_AND _mm256_and_si256
@@ -45,8 +42,30 @@
 #define VIOTA _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)
 #define KNAME(x) avx2_##x
 #define KSMALL(type) ec__kern_avx2x4(type)
-#define VGATHER(b, off) \
-    _mm256_i32gather_epi32((const int *)(const void *)(b), (off), 1)
+/* Eight 32-bit loads at byte offsets, assembled into a vector. On the
+ * Xeons these kernels were measured on (docs/ALGORITHM.md section 8) the
+ * hardware gather (vpgatherdd) takes longer than the eight loads; both
+ * give the same bits. */
+static inline __m256i avx2_gather(const unsigned char *b, __m256i off)
+{
+    int32_t o[8], x0, x1, x2, x3, x4, x5, x6, x7;
+    __m128i lo, hi;
+    _mm256_storeu_si256((__m256i *)(void *)o, off);
+    ec_memcpy(&x0, b + o[0], 4);
+    ec_memcpy(&x1, b + o[1], 4);
+    ec_memcpy(&x2, b + o[2], 4);
+    ec_memcpy(&x3, b + o[3], 4);
+    ec_memcpy(&x4, b + o[4], 4);
+    ec_memcpy(&x5, b + o[5], 4);
+    ec_memcpy(&x6, b + o[6], 4);
+    ec_memcpy(&x7, b + o[7], 4);
+    lo = _mm_insert_epi32(_mm_insert_epi32(_mm_insert_epi32(
+             _mm_cvtsi32_si128(x0), x1, 1), x2, 2), x3, 3);
+    hi = _mm_insert_epi32(_mm_insert_epi32(_mm_insert_epi32(
+             _mm_cvtsi32_si128(x4), x5, 1), x6, 2), x7, 3);
+    return _mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1);
+}
+#define VGATHER avx2_gather
 
 #include "simd/kern_impl.h"
 

@@ -21,7 +21,7 @@
  *
  * Required macros: VF VI W, VF_SET1 VI_SET1 VF_ADD VF_SUB VF_MUL VF_DIV
  * VF_SQRT VF_AND VF_BLEND(a, b, m) (m ? b : a) VF_CMPGT VF_CMPLT VF_CMPNEQ (unordered: true) VF_MASK VF_CVT
- * VI_CVTT VI_MIN VI_MAX VI_SUB VI_CMPGT VI_BLEND(a, b, m) VI_MUL VI_ADD
+ * VI_CVTT VI_MIN VI_MUL VI_ADD
  * VI_AND VI_SRLI VI_SRAI VI_SLLI VF_FROMBITS
  * VF_LOAD VF_STORE VI_LOAD VI_STORE VGATHER(base, off) VIOTA KNAME(x); optional
  * KSMALL(type).
@@ -144,16 +144,7 @@ EC_INLINE void ktf_pos(const ec__tfmap *t, VF val, VI *eoff, VF *w)
     *eoff = VI_SLLI(m, 4);
 }
 
-/* One channel of the interpolated entry: (1-w) e0 + w e1. */
-EC_INLINE VF ktf_chan(const ec__tfmap *t, VI eoff, VF w, int32_t c)
-{
-    const unsigned char *tb = (const unsigned char *)t->table;
-    VF e0 = VF_FROMBITS(VGATHER(tb, VI_ADD(eoff, VI_SET1(4 * c))));
-    VF e1 = VF_FROMBITS(VGATHER(tb, VI_ADD(eoff, VI_SET1(16 + 4 * c))));
-    return VF_ADD(VF_MUL(VF_SUB(VF_SET1(1.0f), w), e0), VF_MUL(w, e1));
-}
-
-/* Channel 3 (opacity), as ktf_chan computes it, from the pair table:
+/* Channel 3 (opacity), as (1-w) e0 + w e1, from the pair table:
  * one 8-byte load a lane instead of two gathers. */
 EC_INLINE VF ktf_alpha(const ec__tfmap *t, VI eoff, VF w)
 {
@@ -182,8 +173,7 @@ EC_INLINE VF ktf_alpha(const ec__tfmap *t, VI eoff, VF w)
     }
 }
 
-/* The colour channels of the interpolated entries, as ktf_chan computes
- * them, from one 16-byte load of each entry per lane and 4x4 transposes
+/* The colour channels of the interpolated entries, (1-w) e0 + w e1, from one 16-byte load of each entry per lane and 4x4 transposes
  * instead of six gathers. */
 EC_INLINE void ktf_rgb(const ec__tfmap *t, VI eoff, VF w, VF col[3])
 {
@@ -306,45 +296,6 @@ EC_INLINE void kgrad_cell(const ec_volume *v, const int32_t type, kvec3 u,
     g[2] = VF_DIV(klerp(klerp(VF_SUB(c[4], c[0]), VF_SUB(c[5], c[1]), fx),
                         klerp(VF_SUB(c[6], c[2]), VF_SUB(c[7], c[3]), fx), fy),
                   VF_SET1(v->s[2]));
-}
-
-/* The voxel pairs (x, x+1) at byte offsets off (x <= nx - 2 in every
- * lane) as floats. u8 reads 4 bytes from off, or from off - 2 for a pair
- * within the last 4 bytes of the data; 16-bit types read the pair itself;
- * f32 reads each voxel. No read leaves the data. */
-EC_INLINE void kpair(const ec_volume *v, const int32_t type, VI off, VF *a,
-                     VF *b)
-{
-    const unsigned char *base = v->data;
-    if (type == EC_U8) {
-        const int32_t end = (int32_t)((size_t)(v->n[0] - 1) * v->elem +
-                                      (size_t)(v->n[1] - 1) * v->row +
-                                      (size_t)(v->n[2] - 1) * v->slice) + 1;
-        const VI m8 = VI_SET1(0xff);
-        VI late = VI_CMPGT(off, VI_SET1(end - 4));
-        VI g = VGATHER(base, VI_SUB(off, VI_AND(late, VI_SET1(2))));
-        g = VI_BLEND(g, VI_SRLI(g, 16), late);
-        *a = VF_CVT(VI_AND(g, m8));
-        *b = VF_CVT(VI_AND(VI_SRLI(g, 8), m8));
-    } else if (type == EC_U16) {
-        VI g = VGATHER(base, off);
-        *a = VF_CVT(VI_AND(g, VI_SET1(0xffff)));
-        *b = VF_CVT(VI_SRLI(g, 16));
-    } else if (type == EC_I16) {
-        VI g = VGATHER(base, off);
-        *a = VF_CVT(VI_SRAI(VI_SLLI(g, 16), 16));
-        *b = VF_CVT(VI_SRAI(g, 16));
-    } else {
-        *a = VF_FROMBITS(VGATHER(base, off));
-        *b = VF_FROMBITS(VGATHER(base, VI_ADD(off, VI_SET1(4))));
-    }
-}
-
-EC_INLINE VF klerp8(const VF c[8], VF fx, VF fy, VF fz)
-{
-    VF x00 = klerp(c[0], c[1], fx), x10 = klerp(c[2], c[3], fx);
-    VF x01 = klerp(c[4], c[5], fx), x11 = klerp(c[6], c[7], fx);
-    return klerp(klerp(x00, x10, fy), klerp(x01, x11, fy), fz);
 }
 
 /* SPEC 4 voxel gradient: rows instead of gathers (simd/grad_rows.h). */
