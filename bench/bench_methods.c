@@ -9,12 +9,18 @@
  *             initial rendering (level 0), refinement (the other levels)
  *             and total (the paper's Tables 1-2);
  *   scaling   brute, ideal and progressive per instruction set at one
- *             thread, and per thread count with the best instruction set.
+ *             thread, and per thread count with the best instruction set;
+ *   sizes     brute and progressive at several image sizes (--sizes,
+ *             default 256,512,1024) on --size-frames frames (default 6).
+ * Table 3 and sizes also run brute force with the field gradient (SPEC 4's
+ * reference), the baseline of the speed targets; it is another image when
+ * the default gradient is not field, so it is not compared bit for bit.
  *
  *   bench_methods VOLUME.nrrd PATH.txt TF.txt --scene NAME --out DIR
  *                 [--size N] [--frames N] [--step MM] [--reps N]
  *                 [--grid-reps N] [--scaling-reps N] [--threads-list 1,2]
- *                 [--only table3,grid,scaling]
+ *                 [--only table3,grid,scaling,sizes] [--sizes 256,512]
+ *                 [--size-frames N]
  *
  * A measurement is a list of variants (renderer, method, Ns, ISA). Every
  * frame is rendered by every variant in turn, so that noise from other work
@@ -27,7 +33,7 @@
  * median over frames and the spread as p10/p90 and min/max.
  *
  * Rows are appended to DIR/scenes.csv, DIR/table3_methods.csv,
- * DIR/table12_ns_leaf.csv, DIR/isa.csv and DIR/threads.csv (a header is
+ * DIR/table12_ns_leaf.csv, DIR/isa.csv, DIR/threads.csv and DIR/sizes.csv (a header is
  * written when a file is new). Methods this build lacks (the distance map
  * method is looked up by name) and instruction sets the build or CPU lacks
  * are skipped with a note. The exit status is 1 if a lossless method ever
@@ -193,6 +199,7 @@ static void rends_free(rends *rs)
 typedef struct variant {
     int rend;
     int32_t method, ns, isa;
+    int32_t gradient;        /* EC_GRADIENT_*, or -1: the library default */
     /* per frame, of the fastest rep */
     double *ms, *ms0, *spp;
     long diff;               /* pixels differing from the reference */
@@ -207,14 +214,15 @@ typedef struct varlist {
 } varlist;
 
 /* Index of the variant, added on first use; -1 if the list is full. */
-static int var_get(varlist *vl, int rend_i, int32_t method, int32_t ns,
-                   int32_t isa)
+static int var_get_g(varlist *vl, int rend_i, int32_t method, int32_t ns,
+                     int32_t isa, int32_t gradient)
 {
     variant *v;
     int i;
     for (i = 0; i < vl->n; i++)
         if (vl->v[i].rend == rend_i && vl->v[i].method == method &&
-            vl->v[i].ns == ns && vl->v[i].isa == isa)
+            vl->v[i].ns == ns && vl->v[i].isa == isa &&
+            vl->v[i].gradient == gradient)
             return i;
     if (vl->n == MAX_VAR) return -1;
     v = &vl->v[vl->n];
@@ -223,7 +231,24 @@ static int var_get(varlist *vl, int rend_i, int32_t method, int32_t ns,
     v->method = method;
     v->ns = ns;
     v->isa = isa;
+    v->gradient = gradient;
     return vl->n++;
+}
+
+/* A variant with the library's default gradient. */
+static int var_get(varlist *vl, int rend_i, int32_t method, int32_t ns,
+                   int32_t isa)
+{
+    return var_get_g(vl, rend_i, method, ns, isa, -1);
+}
+
+/* The gradient a variant renders with. */
+static int32_t grad_of(const variant *v)
+{
+    ec_settings st;
+    if (v->gradient >= 0) return v->gradient;
+    ec_settings_init(&st);
+    return st.gradient;
 }
 
 static void vars_free(varlist *vl)
@@ -248,6 +273,7 @@ static int render_once(const scene *sc, ec_render *r, const variant *v,
     st.ns = v->ns;
     st.isa = v->isa;
     st.step = sc->step;
+    if (v->gradient >= 0) st.gradient = v->gradient;
     memset(fs, 0, sizeof *fs);
     fs->struct_size = sizeof *fs;
     if (ec_render_run(r, &cam, &st, NULL, NULL, fs) != EC_OK) {
@@ -301,6 +327,8 @@ static int run_variants(const scene *sc, rends *rs, varlist *vl, int32_t reps)
             if (i == 0) {
                 memcpy(ref, o, np * 16);
                 memcpy(refz, z, np * 4);
+            } else if (grad_of(v) != grad_of(&vl->v[0])) {
+                v->diff = -1;      /* another image: not compared */
             } else {
                 long d = 0;
                 for (q = 0; q < np; q++)
@@ -349,11 +377,11 @@ static int table3(const scene *sc, const char *out, int32_t reps, int *bad)
 {
     static const char *const names[] = {"ideal", "brute", "distance", "block",
                                         "progressive_paper", "progressive"};
-    int32_t ids[6], n = 0, k;
+    int32_t ids[7], n = 0, k;
     uint32_t mask = 0;
     rends rs;
     varlist vl;
-    int ri, vi[6], ideal = -1, brute = -1, prog = -1;
+    int ri, vi[7], ideal = -1, brute = -1, prog = -1, bfield = -1;
     FILE *f;
     memset(&rs, 0, sizeof rs);
     memset(&vl, 0, sizeof vl);
@@ -372,21 +400,26 @@ static int table3(const scene *sc, const char *out, int32_t reps, int *bad)
      * the paper's order, all with the best instruction set */
     var_get(&vl, ri, EC_BRUTE, 4, EC_ISA_SCALAR);
     for (k = 0; k < n; k++) vi[k] = var_get(&vl, ri, ids[k], 4, ec_isa_best());
+    /* and brute force with the reference gradient, the baseline of the
+     * speed targets (another image when the default gradient differs) */
+    vi[n] = var_get_g(&vl, ri, EC_BRUTE, 4, ec_isa_best(), EC_GRADIENT_FIELD);
+    ids[n] = EC_BRUTE;
     if (run_variants(sc, &rs, &vl, reps)) return 1;
     for (k = 0; k < n; k++) {
         if (ids[k] == EC_IDEAL) ideal = vi[k];
         if (ids[k] == EC_BRUTE) brute = vi[k];
         if (ids[k] == EC_PROGRESSIVE) prog = vi[k];
     }
+    bfield = vi[n];
     f = csv_open(out, "table3_methods.csv",
-                 "scene,method,isa,threads,leaf,ns,frames,reps,ms_med,ms_p10,"
-                 "ms_p90,ms_min,ms_max,ratio_ideal,samples_per_px,"
+                 "scene,method,gradient,isa,threads,leaf,ns,frames,reps,ms_med,"
+                 "ms_p10,ms_p90,ms_min,ms_max,ratio_ideal,samples_per_px,"
                  "msamples_per_s_med,diff_px,pixels,lossless,distance_ms,"
                  "distance_mb");
     if (!f) return 1;
-    printf("%-18s %9s %9s %9s %8s %9s %10s\n", "method", "ms_med", "ms_p10",
-           "ms_p90", "x ideal", "smp/px", "px differ");
-    for (k = 0; k < n; k++) {
+    printf("%-18s %-8s %9s %9s %9s %8s %9s %10s\n", "method", "gradient",
+           "ms_med", "ms_p10", "ms_p90", "x ideal", "smp/px", "px differ");
+    for (k = 0; k <= n; k++) {
         const variant *v = &vl.v[vi[k]];
         spread s = spread_of(v->ms, sc->frames);
         double ideal_med = ideal >= 0 ? spread_of(vl.v[ideal].ms, sc->frames).med
@@ -396,8 +429,9 @@ static int table3(const scene *sc, const char *out, int32_t reps, int *bad)
         if (!rate) return 1;
         for (q = 0; q < sc->frames; q++)
             rate[q] = v->spp[q] * sc->size * sc->size / (v->ms[q] * 1e3);
-        fprintf(f, "%s,%s,%s,1,4,4,%d,%d", sc->name, ec_method_name(v->method),
-                ec_isa_name(v->isa_ran), (int)sc->frames, (int)reps);
+        fprintf(f, "%s,%s,%s,%s,1,4,4,%d,%d", sc->name, ec_method_name(v->method),
+                ec_gradient_name(grad_of(v)), ec_isa_name(v->isa_ran),
+                (int)sc->frames, (int)reps);
         put_spread(f, s);
         fprintf(f, ",%.4f,%.3f,%.3f,%ld,%ld,%d,%.3f,%.3f\n",
                 ideal_med > 0 ? s.med / ideal_med : 0.0,
@@ -405,19 +439,21 @@ static int table3(const scene *sc, const char *out, int32_t reps, int *bad)
                 v->diff, (long)sc->size * sc->size * sc->frames,
                 is_lossless(v->method), v->distance_ms,
                 (double)v->distance_bytes / 1048576.0);
-        printf("%-18s %9.2f %9.2f %9.2f %8.2f %9.2f %10ld\n",
-               ec_method_name(v->method), s.med, s.p10, s.p90,
-               ideal_med > 0 ? s.med / ideal_med : 0.0,
+        printf("%-18s %-8s %9.2f %9.2f %9.2f %8.2f %9.2f %10ld\n",
+               ec_method_name(v->method), ec_gradient_name(grad_of(v)), s.med,
+               s.p10, s.p90, ideal_med > 0 ? s.med / ideal_med : 0.0,
                mean_of(v->spp, sc->frames), v->diff);
-        if (is_lossless(v->method) && v->diff) *bad = 1;
+        if (is_lossless(v->method) && v->diff > 0) *bad = 1;
         free(rate);
     }
     fclose(f);
     if (brute >= 0 && prog >= 0 && ideal >= 0) {
         double b = spread_of(vl.v[brute].ms, sc->frames).med;
-        printf("brute/progressive %.2f, brute/ideal %.2f (medians)\n",
-               b / spread_of(vl.v[prog].ms, sc->frames).med,
-               b / spread_of(vl.v[ideal].ms, sc->frames).med);
+        double p = spread_of(vl.v[prog].ms, sc->frames).med;
+        printf("brute/progressive %.2f, brute/ideal %.2f, brute with gradient "
+               "field/progressive %.2f (medians)\n", b / p,
+               b / spread_of(vl.v[ideal].ms, sc->frames).med,
+               spread_of(vl.v[bfield].ms, sc->frames).med / p);
     }
     {
         double cls = 0.0;
@@ -590,6 +626,70 @@ static int scaling(const scene *sc, const char *out, int32_t reps,
     return 0;
 }
 
+/* ------------------------------------------------------------ sizes */
+
+/* Frame time against image size: brute force (default gradient, the
+ * reference; and field) and progressive at each size, on n_fr frames
+ * spread over the path. */
+static int sizes(const scene *sc0, const char *out, int32_t reps,
+                 const int32_t *sz, int n_sz, int32_t n_fr, int *bad)
+{
+    const uint32_t mask = EC_METHOD_BIT(EC_BRUTE) | EC_METHOD_BIT(EC_PROGRESSIVE);
+    FILE *f = csv_open(out, "sizes.csv",
+                       "scene,width,height,method,gradient,isa,frames,reps,"
+                       "ms_med,ms_p10,ms_p90,ms_min,ms_max,ns_per_pixel,"
+                       "samples_per_px,diff_px");
+    int i;
+    if (!f) return 1;
+    if (n_fr > sc0->frames) n_fr = sc0->frames;
+    printf("%-6s %-12s %-8s %9s %9s %10s %9s\n", "size", "method", "gradient",
+           "ms_med", "ms_p10", "ns/pixel", "smp/px");
+    for (i = 0; i < n_sz; i++) {
+        scene sc = *sc0;
+        rends rs;
+        varlist vl;
+        int ri, k, q;
+        int32_t *map = malloc(sizeof *map * (size_t)n_fr);
+        if (!map) return 1;
+        for (q = 0; q < n_fr; q++)
+            map[q] = sc0->cam_of_frame[n_fr > 1 ? (int32_t)((int64_t)q *
+                                       (sc0->frames - 1) / (n_fr - 1)) : 0];
+        sc.cam_of_frame = map;
+        sc.frames = n_fr;
+        sc.size = sz[i];
+        memset(&rs, 0, sizeof rs);
+        memset(&vl, 0, sizeof vl);
+        ri = rend_get(&sc, &rs, 4, 1, mask);
+        if (ri < 0) return 1;
+        var_get(&vl, ri, EC_BRUTE, 4, ec_isa_best());
+        var_get(&vl, ri, EC_PROGRESSIVE, 4, ec_isa_best());
+        var_get_g(&vl, ri, EC_BRUTE, 4, ec_isa_best(), EC_GRADIENT_FIELD);
+        if (run_variants(&sc, &rs, &vl, reps)) return 1;
+        for (k = 0; k < vl.n; k++) {
+            const variant *v = &vl.v[k];
+            spread sp = spread_of(v->ms, sc.frames);
+            double npx = (double)sc.size * (double)sc.size;
+            fprintf(f, "%s,%d,%d,%s,%s,%s,%d,%d", sc.name, (int)sc.size,
+                    (int)sc.size, ec_method_name(v->method),
+                    ec_gradient_name(grad_of(v)), ec_isa_name(v->isa_ran),
+                    (int)sc.frames, (int)reps);
+            put_spread(f, sp);
+            fprintf(f, ",%.2f,%.3f,%ld\n", sp.med * 1e6 / npx,
+                    mean_of(v->spp, sc.frames), v->diff);
+            printf("%-6d %-12s %-8s %9.2f %9.2f %10.1f %9.2f\n", (int)sc.size,
+                   ec_method_name(v->method), ec_gradient_name(grad_of(v)),
+                   sp.med, sp.p10, sp.med * 1e6 / npx,
+                   mean_of(v->spp, sc.frames));
+            if (v->diff > 0) *bad = 1;
+        }
+        vars_free(&vl);
+        rends_free(&rs);
+        free(map);
+    }
+    fclose(f);
+    return 0;
+}
+
 /* -------------------------------------------------------------- main */
 
 static int write_scene_row(const scene *sc, const char *out, const char *vol,
@@ -616,13 +716,13 @@ static int write_scene_row(const scene *sc, const char *out, const char *vol,
     return 0;
 }
 
-static int parse_list(const char *s, int32_t *v, int max)
+static int parse_list(const char *s, int32_t *v, int max, long hi)
 {
     int n = 0;
     while (*s && n < max) {
         char *end;
         long x = strtol(s, &end, 10);
-        if (end == s || x < 1 || x > 256) return -1;
+        if (end == s || x < 1 || x > hi) return -1;
         v[n++] = (int32_t)x;
         s = *end == ',' ? end + 1 : end;
         if (*end && *end != ',') return -1;
@@ -636,9 +736,10 @@ int main(int argc, char **argv)
     ec_io_volume iv;
     ec_volume_desc vd;
     char msg[256];
-    const char *out = NULL, *only = "table3,grid,scaling";
+    const char *out = NULL, *only = "table3,grid,scaling,sizes";
     int32_t reps = 3, grid_reps = 1, sc_reps = 2, tl[8] = {1, 2}, i;
-    int n_tl = 2, bad = 0, rc = 0;
+    int32_t szl[8] = {256, 512, 1024}, size_frames = 6;
+    int n_tl = 2, n_sz = 3, bad = 0, rc = 0;
     setvbuf(stdout, NULL, _IOLBF, 0); /* progress shows through tee */
     memset(&sc, 0, sizeof sc);
     sc.size = 256;
@@ -647,7 +748,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: %s VOLUME.nrrd PATH TF --scene NAME --out DIR "
                         "[--size N] [--frames N] [--step MM] [--reps N] "
                         "[--grid-reps N] [--scaling-reps N] [--threads-list 1,2] "
-                        "[--only table3,grid,scaling]\n", argv[0]);
+                        "[--only table3,grid,scaling,sizes] [--sizes 256,512,1024] "
+                        "[--size-frames N]\n", argv[0]);
         return 2;
     }
     for (i = 4; i < argc; i++) {
@@ -666,8 +768,16 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--grid-reps")) grid_reps = atoi(b);
         else if (!strcmp(a, "--scaling-reps")) sc_reps = atoi(b);
         else if (!strcmp(a, "--only")) only = b;
+        else if (!strcmp(a, "--size-frames")) size_frames = atoi(b);
+        else if (!strcmp(a, "--sizes")) {
+            n_sz = parse_list(b, szl, 8, 8192);
+            if (n_sz < 1) {
+                fprintf(stderr, "bench: bad --sizes %s\n", b);
+                return 2;
+            }
+        }
         else if (!strcmp(a, "--threads-list")) {
-            n_tl = parse_list(b, tl, 8);
+            n_tl = parse_list(b, tl, 8, 256);
             if (n_tl < 1) {
                 fprintf(stderr, "bench: bad --threads-list %s\n", b);
                 return 2;
@@ -730,6 +840,11 @@ int main(int argc, char **argv)
     if (!rc && strstr(only, "scaling")) {
         printf("## instruction sets and threads (best of %d)\n", (int)sc_reps);
         rc |= scaling(&sc, out, sc_reps, tl, n_tl, &bad);
+    }
+    if (!rc && strstr(only, "sizes")) {
+        printf("## image sizes (best of %d)\n", (int)sc_reps);
+        rc |= sizes(&sc, out, sc_reps, szl, n_sz, size_frames < 1 ? 1 : size_frames,
+                    &bad);
     }
     if (bad) printf("LOSSLESS CHECK FAILED: a lossless method differs from brute\n");
     ec_tf_destroy(sc.tf);

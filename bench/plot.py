@@ -38,7 +38,9 @@ def plot_table3(d, t3):
     for ax, s in zip(axes[0], scenes):
         rs = [r for r in t3 if r["scene"] == s]
         ideal = next((f(r["ms_med"]) for r in rs if r["method"] == "ideal"), 1.0)
-        names = [r["method"].replace("progressive_paper", "prog._paper")
+        names = [r["method"].replace("progressive_paper", "prog._paper") +
+                 (" (field)" if r.get("gradient") == "field" and
+                  rs[0].get("gradient") != "field" else "")
                  for r in rs]
         y = [f(r["ratio_ideal"]) for r in rs]
         lo = [y[i] - f(r["ms_p10"]) / ideal for i, r in enumerate(rs)]
@@ -46,7 +48,8 @@ def plot_table3(d, t3):
         x = range(len(rs))
         ax.bar(x, y, yerr=[lo, hi], capsize=3, color="#4a7fb0",
                label="endocast (median, p10-p90)")
-        px = [i for i, r in enumerate(rs) if r["method"] in PAPER_T3.get(s, {})]
+        px = [i for i, r in enumerate(rs) if r["method"] in PAPER_T3.get(s, {})
+              and r.get("gradient") == rs[0].get("gradient")]
         if px:
             ax.plot(px, [PAPER_T3[s][rs[i]["method"]][1] for i in px], "D",
                     color="#c0504d", label="paper (800 MHz)")

@@ -19,9 +19,11 @@ DATA=${EC_DATA:-../shared/data}
 if [ "${BENCH_QUICK:-0}" = 1 ]; then
     OUT=${BENCH_OUT:-$B/bench-quick}
     FR=${BENCH_FRAMES:-6}; R3=${BENCH_REPS:-1}; RG=1; RS=1; RFM=2; RFR=2
+    SZ="--sizes 256,512 --size-frames 2"
 else
     OUT=${BENCH_OUT:-bench/results}
     FR=${BENCH_FRAMES:-40}; R3=${BENCH_REPS:-2}; RG=1; RS=1; RFM=8; RFR=5
+    SZ="--sizes 256,512,1024 --size-frames 6"
 fi
 mkdir -p "$OUT" "$PH" || exit 1
 # old results of this suite (not those of make trade or make bench-vtk)
@@ -58,7 +60,7 @@ done
 } > "$OUT/machine.csv"
 t0=$(date +%s)
 
-COMMON="--out $OUT --frames $FR --reps $R3 --grid-reps $RG --scaling-reps $RS --size 256"
+COMMON="--out $OUT --frames $FR --reps $R3 --grid-reps $RG --scaling-reps $RS --size 256 $SZ"
 say "== bronchus phantom (paper: 256x256x283, 0.703x0.703x1.0 mm)"
 run "$B/bench/bench_methods" "$PH/bronchus.nrrd" "$PH/bronchus.path" "$PH/bronchus.tf" \
     --scene bronchus --step 0.3515 $COMMON
@@ -70,7 +72,7 @@ ROOF_CT=
 if [ -f "$CT" ]; then
     say "== real chest CT, trachea to right main bronchus (step 0.4 mm)"
     run "$B/bench/bench_methods" "$CT" bench/chest_ct.path bench/chest_ct.tf \
-        --scene chest_ct --step 0.4 --only table3,scaling $COMMON
+        --scene chest_ct --step 0.4 --only table3,scaling,sizes $COMMON
     ROOF_CT="--volume chest_ct $CT bench/chest_ct.tf"
 else
     say "== real chest CT: skipped ($CT not found)"

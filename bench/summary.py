@@ -159,20 +159,26 @@ def main():
           "against brute force.\n")
         ps = PAPER_T3.get(s, {})
         rows = []
+        dgrad = rs[0].get("gradient", "field")
         for r in rs:
-            pp = ps.get(r["method"])
-            rows.append([r["method"], fnum(r["ms_med"]),
+            g = r.get("gradient", "field")
+            pp = ps.get(r["method"]) if g == dgrad else None
+            rows.append([r["method"], g, fnum(r["ms_med"]),
                          f"{fnum(r['ms_p10'])}-{fnum(r['ms_p90'])}",
                          fnum(r["ratio_ideal"], 2),
                          fnum(r["samples_per_px"], 2),
                          fnum(r["msamples_per_s_med"], 1),
-                         r["diff_px"] + ("" if r["lossless"] == "1" else
-                                         " (not lossless)"),
+                         ("another image" if r["diff_px"] == "-1" else
+                          r["diff_px"] + ("" if r["lossless"] == "1" else
+                                          " (not lossless)")),
                          fnum(pp[1], 2) if pp else "-"])
-        w(table(["method", "ms (median)", "p10-p90", "ratio to ideal",
-                 "samples/px", "Msamples/s", "px differing from brute",
-                 "paper's ratio"], rows))
-        m = {r["method"]: float(r["ms_med"]) for r in rs}
+        w(table(["method", "gradient", "ms (median)", "p10-p90",
+                 "ratio to ideal", "samples/px", "Msamples/s",
+                 "px differing from brute", "paper's ratio"], rows))
+        m = {r["method"]: float(r["ms_med"]) for r in rs
+             if r.get("gradient", "field") == dgrad}
+        bf = [float(r["ms_med"]) for r in rs
+              if r["method"] == "brute" and r.get("gradient") == "field"]
         if "brute" in m and "progressive" in m and "ideal" in m:
             line = (f"brute/progressive **{m['brute'] / m['progressive']:.2f}**"
                     f", brute/ideal **{m['brute'] / m['ideal']:.2f}**")
@@ -183,6 +189,9 @@ def main():
                 line += (f" (paper: brute/proposed "
                          f"{pr['brute'][1] / pr['progressive_paper'][1]:.2f}, "
                          f"brute/ideal {pr['brute'][1]:.2f})")
+            if bf and dgrad != "field":
+                line += (f"; brute with gradient field / progressive with "
+                         f"gradient {dgrad} **{bf[0] / m['progressive']:.2f}**")
             w(line + ".\n")
         if "distance" not in m:
             w("`distance` (distance-map skipping, the paper's potential-field "

@@ -160,26 +160,27 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
     int a;
     ec__camera_dir(&fr->cam, x, y, ray->d);
     for (a = 0; a < 3; a++) {
-        ray->ue[a] = (fr->cam.e[a] - v->o[a]) / v->s[a];
+        ray->ue[a] = fr->ue[a];
         ray->ud[a] = ray->d[a] / v->s[a];
         ray->inv_ud[a] = ray->ud[a] != 0.0f
                          ? 1.0 / ((double)ray->ud[a] * (double)fr->dt) : 0.0;
     }
     for (a = 0; a < 3 && kin < kout; a++) {
-        double ue = ray->ue[a], ud = ray->ud[a], dt = fr->dt;
+        double ue = ray->ue[a], ud = ray->ud[a], iu = ray->inv_ud[a];
         double top = (double)(fr->n[a] - 1);
         int32_t lo, hi;
         if (ud == 0.0) {
             if (!(ue >= 0.0 && ue <= top)) kin = kout;
             continue;
         }
+        /* the guesses are only where the exact searches start */
         if (ud > 0.0) {
             /* u >= 0 becomes true, then u <= n-1 becomes false */
-            lo = first_true(fr, ray, a, 0, 1, 0, fr->k_max, (0.0 - ue) / ud / dt);
-            hi = first_true(fr, ray, a, 1, 0, 0, fr->k_max, (top - ue) / ud / dt);
+            lo = first_true(fr, ray, a, 0, 1, 0, fr->k_max, (0.0 - ue) * iu);
+            hi = first_true(fr, ray, a, 1, 0, 0, fr->k_max, (top - ue) * iu);
         } else {
-            lo = first_true(fr, ray, a, 1, 1, 0, fr->k_max, (top - ue) / ud / dt);
-            hi = first_true(fr, ray, a, 0, 0, 0, fr->k_max, (0.0 - ue) / ud / dt);
+            lo = first_true(fr, ray, a, 1, 1, 0, fr->k_max, (top - ue) * iu);
+            hi = first_true(fr, ray, a, 0, 0, 0, fr->k_max, (0.0 - ue) * iu);
         }
         if (lo > kin) kin = lo;
         if (hi < kout) kout = hi;

@@ -609,7 +609,10 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     if (st->max_level < -1)
         return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
                       (int)st->max_level);
-    for (a = 0; a < 3; a++) fr->inv_s[a] = 1.0 / (double)v->s[a];
+    for (a = 0; a < 3; a++) {
+        fr->inv_s[a] = 1.0 / (double)v->s[a];
+        fr->ue[a] = (fr->cam.e[a] - v->o[a]) / v->s[a];
+    }
     fr->s_min = v->s[0];
     if (v->s[1] < fr->s_min) fr->s_min = v->s[1];
     if (v->s[2] < fr->s_min) fr->s_min = v->s[2];

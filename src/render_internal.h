@@ -124,6 +124,7 @@ typedef struct ec__frame {
     ec__shade shade;
     int32_t n[3], nc[3], leaf;
     float dt;
+    float ue[3];           /* (eye - origin) / spacing: every ray's ue */
     int32_t k_max;         /* no sample index beyond this is ever taken
                               (past the domain or past t_max) */
     int32_t k_tmax;        /* last sample index with t_k <= t_max */
