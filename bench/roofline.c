@@ -297,6 +297,62 @@ static int tfmap_of(ec_ctx *ctx, const ec_volume *vol, const float *nodes,
     return 0;
 }
 
+/* The core's clock, estimated from a chain of dependent integer adds (one
+ * a cycle on every core this runs on): GHz, best of 3. */
+static double clock_ghz(void)
+{
+    double best = 0.0;
+    int r;
+    for (r = 0; r < 3; r++) {
+        uint64_t x = 1, i, n = 200000000u;
+        double t0 = now_s(), t;
+        for (i = 0; i < n; i++) {
+            x += 1u;
+#if defined(__GNUC__)
+            __asm__ volatile("" : "+r"(x));
+#endif
+        }
+        t = now_s() - t0;
+        if (x != 0 && n / t * 1e-9 > best) best = n / t * 1e-9;
+    }
+    return best;
+}
+
+/* Independent scalar 32-bit loads from L1 a second (8 streams), in G
+ * loads/s. */
+static double load_rate(void)
+{
+    static int32_t arr[4096];
+    const volatile int32_t *a = arr;  /* scalar loads, never vectorized */
+    double best = 0.0;
+    int r, i;
+    for (i = 0; i < 4096; i++) arr[i] = i;
+    for (r = 0; r < 3; r++) {
+        int32_t s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, s6 = 0, s7 = 0;
+        volatile int32_t sink;
+        uint32_t rep, j;
+        const uint32_t reps = 20000;
+        double t0 = now_s(), t;
+        for (rep = 0; rep < reps; rep++)
+            for (j = 0; j < 4096; j += 8) {
+                s0 += a[j]; s1 += a[j + 1]; s2 += a[j + 2]; s3 += a[j + 3];
+                s4 += a[j + 4]; s5 += a[j + 5]; s6 += a[j + 6]; s7 += a[j + 7];
+            }
+        t = now_s() - t0;
+        sink = s0 + s1 + s2 + s3 + s4 + s5 + s6 + s7;
+        (void)sink;
+        if ((double)reps * 4096.0 / t * 1e-9 > best)
+            best = (double)reps * 4096.0 / t * 1e-9;
+    }
+    return best;
+}
+
+/* Loads a sample of the march's kernels: 4 voxel pairs and the opacity
+ * pair of the TF lookup (ALGORITHM.md section 6). */
+#define LOADS_PER_SAMPLE 5.0
+
+static double g_ghz, g_loads_per_cycle;
+
 static int bench_volume(FILE *csv, const rf_volume *rv, uint64_t target,
                         int reps)
 {
@@ -325,16 +381,20 @@ static int bench_volume(FILE *csv, const rf_volume *rv, uint64_t target,
                 t = now_s() - t0;
                 if (t < best) best = t;
             }
-            fprintf(csv, "%s,%d,%d,%d,%.2f,%s,%s,%zu,%llu,%d,%.6f,%.2f,%.3f\n",
+            fprintf(csv, "%s,%d,%d,%d,%.2f,%s,%s,%zu,%llu,%d,%.6f,%.2f,%.3f,"
+                         "%.2f,%.2f\n",
                     rv->name, (int)v->n[0], (int)v->n[1], (int)v->n[2],
                     (double)v->n[0] * v->n[1] * v->n[2] * (double)v->elem /
                         1048576.0,
                     kn->name, orders[o], nr, (unsigned long long)ns, reps, best,
-                    (double)ns / best * 1e-6, best * 1e9 / (double)ns);
+                    (double)ns / best * 1e-6, best * 1e9 / (double)ns,
+                    best * 1e9 / (double)ns * g_ghz,
+                    LOADS_PER_SAMPLE / g_loads_per_cycle);
             printf("%-10s %-6s %-9s %8.2f Msamples/s  %6.2f ns/sample  "
-                   "(%llu samples, checksum %.6g)\n",
+                   "%6.1f cycles/sample  (%llu samples, checksum %.6g)\n",
                    rv->name, kn->name, orders[o], (double)ns / best * 1e-6,
-                   best * 1e9 / (double)ns, (unsigned long long)ns, sink);
+                   best * 1e9 / (double)ns, best * 1e9 / (double)ns * g_ghz,
+                   (unsigned long long)ns, sink);
         }
     }
     free(rays);
@@ -417,7 +477,14 @@ int main(int argc, char **argv)
         return 1;
     }
     fprintf(csv, "volume,nx,ny,nz,mbytes,kernel,order,rays,samples,reps,best_s,"
-                 "msamples_per_s,ns_per_sample\n");
+                 "msamples_per_s,ns_per_sample,cycles_per_sample,"
+                 "load_bound_cycles\n");
+    g_ghz = clock_ghz();
+    g_loads_per_cycle = load_rate() / g_ghz;
+    printf("# clock %.2f GHz (dependent adds), %.2f loads a cycle from L1; "
+           "the kernels' load bound: %.0f loads a sample = %.2f cycles\n",
+           g_ghz, g_loads_per_cycle, LOADS_PER_SAMPLE,
+           LOADS_PER_SAMPLE / g_loads_per_cycle);
     printf("# sampling roofline: trilinear + TF lookup, 1 thread, best of %d, "
            "about %.0f M samples a run\n", reps, (double)target * 1e-6);
     for (i = 0; i < 2 && !rc; i++) {
