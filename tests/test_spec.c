@@ -1515,6 +1515,79 @@ static void test_reference_renders(void **state)
     }
 }
 
+/* The gradient mode through renders: nearest interpolation keeps its
+ * voxel-grid differences whatever the mode (the same bits); double
+ * precision computes the chosen mode (double and float of one mode agree
+ * to float rounding, while cell and field differ far more). */
+static void test_gradient_render(void **state)
+{
+    enum { N = 12 };
+    static const float sp[3] = {1.0f, 1.25f, 0.8f};
+    static const float nodes[] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f,
+                                  70.0f, 0.0f, 0.0f, 0.0f, 0.0f,
+                                  140.0f, 0.9f, 0.6f, 0.4f, 0.5f,
+                                  255.0f, 1.0f, 1.0f, 0.9f, 1.0f};
+    float vals[N * N * N];
+    const size_t np = 9 * 7;
+    float *img[2][EC_N_GRADIENTS];
+    scene s;
+    ec_tf *tf;
+    ec_camera cam;
+    ec_settings st;
+    int32_t i, j, k, m, prec;
+    for (k = 0; k < N; k++)
+        for (j = 0; j < N; j++)
+            for (i = 0; i < N; i++) {
+                double x = i - 5.3, y = j - 6.1, z = k - 5.7;
+                double r = sqrt(x * x + 0.7 * y * y + 1.3 * z * z);
+                vals[i + N * (j + N * k)] = (float)floor(255.0 * exp(-0.08 * r * r));
+            }
+    assert_int_equal(ec_tf_create_from_nodes(*state, nodes, 4, 256, 0.0f, &tf), EC_OK);
+    scene_open(*state, &s, mkvol(*state, EC_U8, N, N, N, sp, NULL, vals), tf, 9, 7);
+    set_cam(&cam, -6.0f, 5.0f, 4.0f, 1.0f, 0.1f, 0.15f, 0.0f, 1.0f, 0.0f, 50.0f);
+    /* nearest: the same image in every mode */
+    for (m = 0; m < EC_N_GRADIENTS; m++) {
+        ec_settings_init(&st);
+        st.interp = EC_INTERP_NEAREST;
+        st.gradient = m;
+        scene_run(&s, &cam, &st, NULL);
+        img[0][m] = malloc(np * 16);
+        assert_non_null(img[0][m]);
+        memcpy(img[0][m], ec_render_output(s.r, EC_OUT_RGBA), np * 16);
+        if (m > 0) assert_memory_equal(img[0][m], img[0][0], np * 16);
+    }
+    for (m = 0; m < EC_N_GRADIENTS; m++) free(img[0][m]);
+    /* trilinear: float and double of each mode */
+    for (prec = 0; prec < 2; prec++)
+        for (m = 0; m < EC_N_GRADIENTS; m++) {
+            ec_settings_init(&st);
+            st.precision = prec ? EC_PRECISION_DOUBLE : EC_PRECISION_FLOAT;
+            st.gradient = m;
+            scene_run(&s, &cam, &st, NULL);
+            img[prec][m] = malloc(np * 16);
+            assert_non_null(img[prec][m]);
+            memcpy(img[prec][m], ec_render_output(s.r, EC_OUT_RGBA), np * 16);
+        }
+    {
+        float dmode = 0.0f, dprec = 0.0f;
+        size_t q;
+        for (q = 0; q < np * 4; q++) {
+            for (m = 0; m < EC_N_GRADIENTS; m++) {
+                float d = fabsf(img[1][m][q] - img[0][m][q]);
+                if (d > dprec) dprec = d;
+            }
+            if (fabsf(img[1][EC_GRADIENT_CELL][q] - img[1][EC_GRADIENT_FIELD][q]) > dmode)
+                dmode = fabsf(img[1][EC_GRADIENT_CELL][q] - img[1][EC_GRADIENT_FIELD][q]);
+        }
+        if (!(dprec < 1e-4f) || !(dmode > 1e-2f))
+            fail_msg("double vs float of a mode %g (want < 1e-4), cell vs field in "
+                     "double %g (want > 1e-2)", (double)dprec, (double)dmode);
+    }
+    for (prec = 0; prec < 2; prec++)
+        for (m = 0; m < EC_N_GRADIENTS; m++) free(img[prec][m]);
+    scene_close(&s);
+}
+
 /* Hand-computed gradients of the three modes (SPEC 4) on v = i^2 + 2 j^2 +
  * 8 k, 5x3x2 voxels, spacing (1, 2, 0.5), at points on and off the
  * borders. Every operation is exact here, so the values are too:
@@ -1581,6 +1654,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_shade_direct, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_shade_render, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_gradient_modes, setup_ctx, teardown_ctx),
+        cmocka_unit_test_setup_teardown(test_gradient_render, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_depth_slab, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_reference_renders, setup_ctx, teardown_ctx),
     };
