@@ -534,17 +534,47 @@ static void fill_preview(ec_render *r, int32_t s)
 
 /* -------------------------------------------------------------- frame */
 
-static ec_status setup_frame(ec_render *r, const ec_camera *cam,
-                             const ec_settings *st)
+/* The smallest spacing *s_min, the step *dt_f, the distance *tfar_out
+ * from the eye at cam->e to the farthest domain corner and the ray length
+ * *tlen_out that must fit in 2^24 samples. Shared by validate_settings
+ * and derive_step_and_limits, so that both compute the same bits. */
+static void ray_lengths(const ec_volume *v, const ec__camera *cam,
+                        const ec_settings *st, float *s_min, float *dt_f,
+                        double *tfar_out, double *tlen_out)
 {
-    ec__frame *fr = &r->fr;
-    const ec_volume *v = r->vol;
-    const char *why;
-    ec_status s;
-    double dt, tfar = 0.0, tlen, lref;
+    double tfar = 0.0, tlen;
     int a, c;
-    s = ec__camera_setup(&fr->cam, cam, r->w, r->h, &why);
-    if (s != EC_OK) return R_FAIL(r, s, "%s", why);
+    *s_min = v->s[0];
+    if (v->s[1] < *s_min) *s_min = v->s[1];
+    if (v->s[2] < *s_min) *s_min = v->s[2];
+    *dt_f = st->step > 0.0f ? st->step : 0.5f * *s_min;
+    /* farthest domain corner from the eye bounds every in-domain t */
+    for (c = 0; c < 8; c++) {
+        double d2 = 0.0;
+        for (a = 0; a < 3; a++) {
+            double corner = (double)v->o[a] +
+                            ((c >> a) & 1 ? (double)(v->n[a] - 1) * v->s[a] : 0.0);
+            double dd = corner - (double)cam->e[a];
+            d2 += dd * dd;
+        }
+        if (d2 > tfar) tfar = d2;
+    }
+    tfar = sqrt(tfar);
+    /* no sample past t_max is taken, so the ray length that must fit in
+     * 2^24 samples is the nearer of t_max and the farthest domain point */
+    tlen = tfar * 1.001;
+    if (st->t_max > 0.0f && (double)st->t_max < tlen) tlen = st->t_max;
+    *tfar_out = tfar;
+    *tlen_out = tlen;
+}
+
+/* Checks the settings against the renderer and the camera *cam (already
+ * set up). Writes nothing but the error message: r->fr is not touched. */
+static ec_status validate_settings(ec_render *r, const ec_settings *st,
+                                   const ec__camera *cam)
+{
+    float s_min, dt_f;
+    double dt, tfar, tlen;
     if (st->method < EC_BRUTE || st->method >= EC_N_METHODS)
         return R_FAIL(r, EC_EINVAL, "settings: unknown method %d",
                       (int)st->method);
@@ -576,7 +606,6 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
         return R_FAIL(r, EC_EUNSUPPORTED,
                       "settings: isa %s not supported by this build or CPU",
                       ec_isa_name(st->isa));
-    fr->isa = st->isa == EC_ISA_AUTO ? ec_isa_best() : st->isa;
     if (st->interp != EC_INTERP_TRILINEAR && st->interp != EC_INTERP_NEAREST)
         return R_FAIL(r, EC_EINVAL, "settings: unknown interp %d",
                       (int)st->interp);
@@ -587,6 +616,24 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     if (st->gradient < 0 || st->gradient >= EC_N_GRADIENTS)
         return R_FAIL(r, EC_EINVAL, "settings: unknown gradient %d",
                       (int)st->gradient);
+    if (st->max_level < -1)
+        return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
+                      (int)st->max_level);
+    ray_lengths(r->vol, cam, st, &s_min, &dt_f, &tfar, &tlen);
+    dt = dt_f;
+    if (tlen / dt + 8.0 > 16777216.0 - 8.0)
+        return R_FAIL(r, EC_EINVAL,
+                      "settings: step %g mm too small for rays of %g mm "
+                      "(more than 2^24 samples)", dt, tlen);
+    return EC_OK;
+}
+
+/* ISA, interpolation, precision, gradient and the sampling kernels. */
+static void derive_kernels(ec_render *r, const ec_settings *st)
+{
+    ec__frame *fr = &r->fr;
+    const ec_volume *v = r->vol;
+    fr->isa = st->isa == EC_ISA_AUTO ? ec_isa_best() : st->isa;
     fr->interp = st->interp;
     fr->precision = st->precision;
     fr->gradient = st->gradient;
@@ -601,44 +648,36 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     } else {
         fr->kern = ec__kern_select(fr->isa, v);
     }
+}
+
+/* March flags added to every ray from the requested outputs. */
+static void derive_march_flags(ec_render *r)
+{
+    ec__frame *fr = &r->fr;
     /* render only what is asked: colour work only for RGBA, and rays that
      * stop at their first non-empty sample when no opacity is wanted */
     fr->mflags = (r->outputs & EC_OUT_RGBA) ? 0u : EC__M_ALPHA;
     if (!(r->outputs & (EC_OUT_RGBA | EC_OUT_ALPHA)))
         fr->mflags |= EC__M_FIRST;
-    if (st->max_level < -1)
-        return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
-                      (int)st->max_level);
+}
+
+/* Voxel-space eye, step, sample index limits and the opacity at which
+ * rays stop; *dt_out the step in double, *tfar_out the distance to the
+ * farthest domain corner. */
+static void derive_step_and_limits(ec_render *r, const ec_settings *st,
+                                   double *dt_out, double *tfar_out)
+{
+    ec__frame *fr = &r->fr;
+    const ec_volume *v = r->vol;
+    double dt, tfar, tlen;
+    int a;
     for (a = 0; a < 3; a++) {
         fr->inv_s[a] = 1.0 / (double)v->s[a];
         fr->ue[a] = (fr->cam.e[a] - v->o[a]) / v->s[a];
     }
-    fr->s_min = v->s[0];
-    if (v->s[1] < fr->s_min) fr->s_min = v->s[1];
-    if (v->s[2] < fr->s_min) fr->s_min = v->s[2];
-    fr->dt = st->step > 0.0f ? st->step : 0.5f * fr->s_min;
+    ray_lengths(v, &fr->cam, st, &fr->s_min, &fr->dt, &tfar, &tlen);
     dt = fr->dt;
-    /* farthest domain corner from the eye bounds every in-domain t */
-    for (c = 0; c < 8; c++) {
-        double d2 = 0.0;
-        for (a = 0; a < 3; a++) {
-            double corner = (double)v->o[a] +
-                            ((c >> a) & 1 ? (double)(v->n[a] - 1) * v->s[a] : 0.0);
-            double dd = corner - (double)fr->cam.e[a];
-            d2 += dd * dd;
-        }
-        if (d2 > tfar) tfar = d2;
-    }
-    tfar = sqrt(tfar);
     fr->t_far = tfar * 1.001 + 4.0 * dt;
-    /* no sample past t_max is taken, so the ray length that must fit in
-     * 2^24 samples is the nearer of t_max and the farthest domain point */
-    tlen = tfar * 1.001;
-    if (st->t_max > 0.0f && (double)st->t_max < tlen) tlen = st->t_max;
-    if (tlen / dt + 8.0 > 16777216.0 - 8.0)
-        return R_FAIL(r, EC_EINVAL,
-                      "settings: step %g mm too small for rays of %g mm "
-                      "(more than 2^24 samples)", dt, tlen);
     fr->k_max = (int32_t)(tlen / dt) + 8;
     if (st->t_max > 0.0f) {
         double q = (double)st->t_max / dt;  /* may exceed INT32_MAX */
@@ -651,6 +690,13 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     }
     fr->a_stop = 1.0f - st->ert_eps;
     fr->a_stop_d = 1.0 - (double)st->ert_eps;
+    *dt_out = dt;
+    *tfar_out = tfar;
+}
+
+/* Shading terms. */
+static void derive_shading(ec__frame *fr, const ec_settings *st)
+{
     fr->shade.on = st->shade != 0;
     fr->shade.ka = st->ka;
     fr->shade.kd = st->kd;
@@ -658,6 +704,14 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     fr->shade.shininess = st->shininess;
     fr->shade.k1 = st->k1;
     fr->shade.k2 = st->k2;
+}
+
+/* Volume, pyramid, classification, method and the output buffers. */
+static void bind_frame_data(ec_render *r, const ec_settings *st)
+{
+    ec__frame *fr = &r->fr;
+    const ec_volume *v = r->vol;
+    int a;
     fr->vol = v;
     fr->pyr = r->pyr;
     fr->cls = &r->cls;
@@ -678,48 +732,79 @@ static ec_status setup_frame(ec_render *r, const ec_camera *cam,
     fr->dirs = r->dirs;
     fr->kfirst = r->kfirst;
     fr->dist = r->dist.d;
+}
+
+/* Corridors need the float rounding of sample positions, at most
+ * 4 m 2^-24 cells with m the largest |u| involved, far below the slack
+ * eta (docs/ALGORITHM.md): eta = max(1/16, 64 * that), and no corridors
+ * when that exceeds 1/4 (eyes very far from the volume). */
+static void derive_corridor_slack(ec_render *r)
+{
+    ec__frame *fr = &r->fr;
+    const ec_volume *v = r->vol;
+    int a;
+    double m = 0.0, eps;
+    for (a = 0; a < 3; a++) {
+        double ue = fabs(((double)fr->cam.e[a] - v->o[a]) / v->s[a]);
+        if (ue > m) m = ue;
+        if ((double)v->n[a] > m) m = v->n[a];
+    }
+    eps = 4.0 * m * ldexp(1.0, -24);
+    fr->eta = 64.0 * eps > 1.0 / 16.0 ? 64.0 * eps : 1.0 / 16.0;
+    fr->corridors = fr->eta <= 0.25;
+}
+
+/* DDA caps: no neighbour can use a corridor beyond (1 - eta) * sqrt(3)
+ * * s_max / sin(alpha); the smallest angle between adjacent pixels is
+ * at the image corner, halved for safety */
+static void derive_dda_caps(ec_render *r, double tfar)
+{
+    ec__frame *fr = &r->fr;
+    const ec_volume *v = r->vol;
+    float d0[3], d1[3], d2[3];
+    double smin = 1.0, smax = v->s[0];
+    if (v->s[1] > smax) smax = v->s[1];
+    if (v->s[2] > smax) smax = v->s[2];
+    ec__camera_dir(&fr->cam, 0, 0, d0);
+    if (r->w > 1) {
+        ec__camera_dir(&fr->cam, 1, 0, d1);
+        smin = sin_between(d0, d1);
+    }
+    if (r->h > 1) {
+        double q;
+        ec__camera_dir(&fr->cam, 0, 1, d2);
+        q = sin_between(d0, d2);
+        if (q < smin) smin = q;
+    }
+    smin = 0.5 * smin + 1e-6;
+    fr->t_cap_v = (1.0 - fr->eta) * 1.7320508075688772 * smax / smin;
+    if (fr->t_cap_v > tfar) fr->t_cap_v = tfar;
+    fr->t_cap_b = fr->t_cap_v * fr->leaf;
+    if (fr->t_cap_b > tfar) fr->t_cap_b = tfar;
+}
+
+/* Sets up r->fr for a frame: the camera, then the settings are checked
+ * and the frame's values derived in a fixed order. */
+static ec_status setup_frame(ec_render *r, const ec_camera *cam,
+                             const ec_settings *st)
+{
+    ec__frame *fr = &r->fr;
+    const char *why;
+    ec_status s;
+    double dt, tfar, lref;
+    s = ec__camera_setup(&fr->cam, cam, r->w, r->h, &why);
+    if (s != EC_OK) return R_FAIL(r, s, "%s", why);
+    s = validate_settings(r, st, &fr->cam);
+    if (s != EC_OK) return s;
+    derive_kernels(r, st);
+    derive_march_flags(r);
+    derive_step_and_limits(r, st, &dt, &tfar);
+    derive_shading(fr, st);
+    bind_frame_data(r, st);
     lref = r->tf_lref > 0.0f ? (double)r->tf_lref : (double)fr->s_min;
     prepare_tf(r, dt, lref);
-    /* Corridors need the float rounding of sample positions, at most
-     * 4 m 2^-24 cells with m the largest |u| involved, far below the slack
-     * eta (docs/ALGORITHM.md): eta = max(1/16, 64 * that), and no corridors
-     * when that exceeds 1/4 (eyes very far from the volume). */
-    {
-        double m = 0.0, eps;
-        for (a = 0; a < 3; a++) {
-            double ue = fabs(((double)fr->cam.e[a] - v->o[a]) / v->s[a]);
-            if (ue > m) m = ue;
-            if ((double)v->n[a] > m) m = v->n[a];
-        }
-        eps = 4.0 * m * ldexp(1.0, -24);
-        fr->eta = 64.0 * eps > 1.0 / 16.0 ? 64.0 * eps : 1.0 / 16.0;
-        fr->corridors = fr->eta <= 0.25;
-    }
-    /* DDA caps: no neighbour can use a corridor beyond (1 - eta) * sqrt(3)
-     * * s_max / sin(alpha); the smallest angle between adjacent pixels is
-     * at the image corner, halved for safety */
-    {
-        float d0[3], d1[3], d2[3];
-        double smin = 1.0, smax = v->s[0];
-        if (v->s[1] > smax) smax = v->s[1];
-        if (v->s[2] > smax) smax = v->s[2];
-        ec__camera_dir(&fr->cam, 0, 0, d0);
-        if (r->w > 1) {
-            ec__camera_dir(&fr->cam, 1, 0, d1);
-            smin = sin_between(d0, d1);
-        }
-        if (r->h > 1) {
-            double q;
-            ec__camera_dir(&fr->cam, 0, 1, d2);
-            q = sin_between(d0, d2);
-            if (q < smin) smin = q;
-        }
-        smin = 0.5 * smin + 1e-6;
-        fr->t_cap_v = (1.0 - fr->eta) * 1.7320508075688772 * smax / smin;
-        if (fr->t_cap_v > tfar) fr->t_cap_v = tfar;
-        fr->t_cap_b = fr->t_cap_v * fr->leaf;
-        if (fr->t_cap_b > tfar) fr->t_cap_b = tfar;
-    }
+    derive_corridor_slack(r);
+    derive_dda_caps(r, tfar);
     return EC_OK;
 }
 
