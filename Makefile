@@ -90,8 +90,11 @@ BASEFLAGS += -DEC_NO_SIMD
 SIMD_SRC :=
 endif
 
+# src/simd/dispatch.c only selects kernels: built in every build, without
+# ISA flags.
 CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
-            src/classify.c src/distance.c src/march.c src/render.c src/sched.c src/cpu.c \
+            src/classify.c src/distance.c src/march.c src/corridor.c \
+            src/render.c src/sched.c src/cpu.c src/simd/dispatch.c \
             $(SIMD_SRC)
 IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c
 LIB_SRC := $(CORE_SRC) $(IO_SRC)

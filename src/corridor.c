@@ -1,0 +1,167 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Corridors (docs/ALGORITHM.md): the DDA walks of a ray over the padded
+ * cell grid and the padded leaf block grid, which give the corridor
+ * lengths that the progressive method passes on to later levels.
+ */
+#include "render_internal.h"
+
+/* Where the ray enters the padded grid of cubes of edge `size` (cells),
+ * cube q covering u in [q*size, (q+1)*size], q in [-1, dims]: on entry
+ * *t = t0 and *tout = cap; returns 0 if the ray misses the grid before
+ * cap, else 1 with *t the entry, *tout the exit (or cap), q the cube at
+ * *t (on an exit face, the cube the ray goes into) and inv[a] =
+ * 1 / ud[a] (0 where ud[a] = 0). Plane crossings are then
+ * (plane - ue) * inv: the reciprocal's rounding (relative 2^-53) is part
+ * of the DDA error budget of ALGORITHM.md. */
+static int grid_enter(const ec__ray *r, double dt, double size,
+                      const int32_t dims[3], double *t, double *tout,
+                      int32_t q[3], double inv[3])
+{
+    double tin = *t, tmax = *tout;
+    int a;
+    for (a = 0; a < 3; a++) {
+        double ue = r->ue[a], ud = r->ud[a];
+        double lo = -size, hi = ((double)dims[a] + 1.0) * size;
+        inv[a] = r->inv_ud[a] * dt;
+        if (ud == 0.0) {
+            if (ue < lo || ue > hi) return 0;
+            continue;
+        }
+        {
+            double t1 = (lo - ue) / ud, t2 = (hi - ue) / ud;
+            if (t1 > t2) { double x = t1; t1 = t2; t2 = x; }
+            if (t1 > tin) tin = t1;
+            if (t2 < tmax) tmax = t2;
+        }
+    }
+    if (tin >= tmax) return 0;
+    for (a = 0; a < 3; a++) {
+        double u = (double)r->ue[a] + tin * (double)r->ud[a];
+        double f = floor(u / size);
+        if (f < -1.0) f = -1.0;
+        if (f > (double)dims[a]) f = (double)dims[a];
+        if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
+        q[a] = (int32_t)f;
+    }
+    *t = tin;
+    *tout = tmax;
+    return 1;
+}
+
+/* Walks the ray through the padded grid of cells ([-1, nc]) from t0 up to
+ * cap; returns the t at which it first enters a cell without the N-bit,
+ * or cap if none before cap (cells outside the padded grid count as
+ * having it). */
+static double dda_cells(const ec__frame *fr, const ec__ray *r, double t0,
+                        double cap)
+{
+    const int32_t *dims = fr->nc;
+    double t = t0, tout = cap, inv[3], tmax[3];
+    int32_t q[3], stp[3];
+    int a;
+    if (!grid_enter(r, (double)fr->dt, 1.0, dims, &t, &tout, q, inv))
+        return cap;
+    /* next plane crossing per axis, recomputed from the plane index for
+     * the axis that steps (no accumulated error) */
+    for (a = 0; a < 3; a++) {
+        stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
+        tmax[a] = stp[a] == 0 ? 1e300
+                  : ((double)q[a] + (stp[a] > 0) - (double)r->ue[a]) * inv[a];
+    }
+    for (;;) {
+        int an;
+        double tn;
+        if (!ec__cellbit(fr->cls, fr->cls->cell_n, fr->cls->pb, 1, fr->leaf,
+                         q[0], q[1], q[2]))
+            return t;
+        an = tmax[0] <= tmax[1] ? (tmax[0] <= tmax[2] ? 0 : 2)
+                                : (tmax[1] <= tmax[2] ? 1 : 2);
+        tn = tmax[an];
+        if (tn >= tout) return cap;
+        if (tn > t) t = tn;
+        q[an] += stp[an];
+        if (q[an] < -1 || q[an] > dims[an]) return cap;
+        tmax[an] = ((double)q[an] + (stp[an] > 0) - (double)r->ue[an]) *
+                   inv[an];
+    }
+}
+
+/* The walk of dda_cells over cubes of edge B, the padded leaf grid with
+ * flags blk_n (the NB-bits), taking whole cubes of the AND pyramid of blk_n at once: a
+ * pyramid cube whose flag is 1 contains only leaf blocks whose flag is 1,
+ * so the walk finds the same first leaf block with flag 0, and the t at
+ * which the ray enters it comes from the same plane-crossing formula. On
+ * leaving a pyramid cube, the leaf index along the other axes is recomputed
+ * from the ray and clamped into the cube's range, which the ray cannot have
+ * left on those axes before its exit. */
+static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
+                         double cap)
+{
+    const ec__class *cl = fr->cls;
+    const double size = (double)fr->leaf;
+    const int32_t *dims = fr->pyr->nb[0], *pb = cl->pb;
+    double t = t0, tout = cap, inv[3];
+    int32_t p[3], stp[3];
+    int a;
+    if (!grid_enter(r, (double)fr->dt, size, dims, &t, &tout, p, inv))
+        return cap;
+    for (a = 0; a < 3; a++) {
+        p[a] += 1;                   /* padded index */
+        stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
+    }
+    for (;;) {
+        double best = 1e300;
+        int32_t l = 0, an = -1, np;
+        if (!cl->blk_n[(size_t)p[0] + (size_t)pb[0] *
+                       ((size_t)p[1] + (size_t)pb[1] * (size_t)p[2])])
+            return t;
+        while (l + 1 < cl->nh_levels) {
+            const int32_t *d = cl->nh_dims[l + 1];
+            int32_t s1 = l + 1;
+            if (!cl->blk_nh[cl->nh_off[l + 1] + (size_t)(p[0] >> s1) +
+                            (size_t)d[0] * ((size_t)(p[1] >> s1) +
+                                            (size_t)d[1] *
+                                            (size_t)(p[2] >> s1))])
+                break;
+            l++;
+        }
+        for (a = 0; a < 3; a++) {
+            int32_t q = p[a] >> l, edge;
+            double tm;
+            if (!stp[a]) continue;
+            edge = stp[a] > 0 ? (q + 1) << l : q << l;
+            tm = ((double)(edge - 1) * size - (double)r->ue[a]) * inv[a];
+            if (tm < best) {
+                best = tm;
+                an = a;
+            }
+        }
+        if (an < 0 || best >= tout) return cap;
+        if (best > t) t = best;
+        np = stp[an] > 0 ? ((p[an] >> l) + 1) << l : ((p[an] >> l) << l) - 1;
+        if (np < 0 || np > dims[an] + 1) return cap;
+        if (l > 0)
+            for (a = 0; a < 3; a++) {
+                int32_t q0, q1;
+                double f;
+                if (a == an || !stp[a]) continue;
+                q0 = (p[a] >> l) << l;
+                q1 = q0 + (1 << l) - 1;
+                if (q1 > dims[a] + 1) q1 = dims[a] + 1;
+                f = floor(((double)r->ue[a] + t * (double)r->ud[a]) / size) + 1.0;
+                p[a] = f < (double)q0 ? q0 : (f > (double)q1 ? q1 : (int32_t)f);
+            }
+        p[an] = np;
+    }
+}
+
+void ec__corridors(const ec__frame *fr, const ec__ray *r, double t0,
+                   double cap_b, double cap_v, double *dv, double *db)
+{
+    double b = dda_blocks(fr, r, t0, cap_b);
+    double w = b;
+    if (b < cap_v) w = dda_cells(fr, r, b, cap_v);
+    *db = b;
+    *dv = w;
+}
