@@ -1,0 +1,149 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The frame: the per-frame constants every worker reads, rays and their
+ * results, the sampling kernels, and the interfaces of march.c (ray
+ * setup, the marching loop) and corridor.c (the corridor lengths).
+ */
+#ifndef EC_FRAME_H
+#define EC_FRAME_H
+
+#include "internal.h"
+#include "classify.h"
+
+struct ec__frame;
+struct ec__ray;
+
+/* Samples are evaluated in batches of consecutive sample indices. */
+#define EC__BATCH 8
+/* A batch that follows an all-empty one is twice as long: two independent
+ * vectors in flight in empty space. */
+#define EC__BATCH_MAX 16
+
+/* Sampling kernels of one instruction set and scalar type. Each computes,
+ * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
+ * so every ISA gives the same bits. */
+typedef struct ec__kern {
+    /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
+     * (1 <= n <= EC__BATCH_MAX, all inside the domain): val[i], alpha[i];
+     * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
+    uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
+                       int32_t k0, int32_t n, float *val, float *alpha);
+    /* Colour of the m samples ks[j] (1 <= m <= EC__BATCH, values
+     * val[j]): TF colour, shaded when fr->shade.on with the gradient
+     * fr->gradient; rgb[c * EC__BATCH + j]. */
+    void (*shade)(const struct ec__frame *fr, const struct ec__ray *r,
+                  int32_t m, const int32_t *ks, const float *val,
+                  float *rgb);
+} ec__kern;
+
+/* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
+ * ones when the ISA is not built in or the volume's byte offsets exceed
+ * the 32-bit range of the gathers. */
+const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v);
+const ec__kern *ec__kern_scalar(int32_t type);
+/* Scalar kernels of nearest interpolation (EC_INTERP_NEAREST). */
+const ec__kern *ec__kern_nearest(int32_t type);
+#if EC_HAVE_SIMD
+const ec__kern *ec__kern_sse41(int32_t type);
+const ec__kern *ec__kern_avx2(int32_t type);
+const ec__kern *ec__kern_avx2x4(int32_t type);
+#endif
+
+/* Everything a worker needs for one frame; read-only while workers run. */
+typedef struct ec__frame {
+    const ec_volume *vol;
+    const ec_pyramid *pyr;
+    const ec__class *cls;
+    ec__camera cam;
+    ec__tfmap tf;
+    ec__shade shade;
+    int32_t n[3], nc[3], leaf;
+    float dt;
+    float ue[3];           /* (eye - origin) / spacing: every ray's ue */
+    int32_t k_max;         /* no sample index beyond this is ever taken
+                              (past the domain or past t_max) */
+    int32_t k_tmax;        /* last sample index with t_k <= t_max */
+    float a_stop;          /* 1 - eps */
+    double a_stop_d;       /* 1 - eps in double (EC_PRECISION_DOUBLE) */
+    int32_t interp;        /* EC_INTERP_* */
+    int32_t precision;     /* EC_PRECISION_*: double composites in
+                              ec__march's double branch */
+    int32_t gradient;      /* EC_GRADIENT_* of shading */
+    unsigned mflags;       /* added to every march: EC__M_ALPHA without an
+                              RGBA output, and EC__M_FIRST too when no
+                              opacity is wanted (rays stop at their first
+                              non-empty sample) */
+    double tf_scale_d;     /* (M-1)/(hi-lo) in double (double precision) */
+    float s_min;
+    double inv_s[3];       /* 1 / spacing, for the corridor separation rate */
+    int32_t method;
+    int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
+    const ec__kern *kern;  /* sampling kernels for isa and the volume */
+    int32_t corridors;     /* 1: corridor starts are valid this frame */
+    double eta;            /* slack for float rounding, in cells: corridors
+                              keep the separation below 1 - eta cells (or
+                              B(1 - eta)); docs/ALGORITHM.md */
+    double t_cap_v;        /* cell corridor DDA stops here */
+    double t_cap_b;        /* block corridor DDA stops here */
+    double t_far;          /* no in-domain point is farther from the eye */
+    int32_t w, h;
+    float *rgba, *z, *s;   /* outputs (NULL if not requested) */
+    float *alpha;
+    float *dv, *db;        /* per pixel: corridor lengths, or the paper's
+                              voxel-/block-wise depths */
+    float *dirs;           /* progressive: unit direction of each cast ray
+                              that later levels read (3 floats a pixel) */
+    int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
+    const uint8_t *dist;   /* distance: ec__dist.d (NULL if not allocated) */
+    /* current level */
+    int32_t last_level;
+    double r_v, r_b;       /* progressive_paper criteria of this level */
+} ec__frame;
+
+/* Per-worker statistics. */
+typedef struct ec__wstats {
+    uint64_t rays, samples, skipped;
+    char pad[64 - 3 * sizeof(uint64_t)];
+} ec__wstats;
+
+/* A primary ray in voxel coordinates. */
+typedef struct ec__ray {
+    float d[3];            /* world direction, unit */
+    float ue[3], ud[3];    /* voxel-space eye and direction */
+    double inv_ud[3];      /* 1 / (ud * dt), 0 where ud = 0: box exits in
+                              samples, estimates only (jumps verify) */
+    int32_t k_in, k_out;   /* samples k_in <= k < k_out are in the domain */
+} ec__ray;
+
+typedef struct ec__ray_out {
+    float rgba[4];
+    float z, s;
+    int32_t k_first;       /* first non-empty sample, -1 none */
+    int32_t k_dblock;      /* first sample in a non-transparent leaf, -1 */
+    uint32_t samples;      /* trilinear evaluations */
+    int32_t k_stop;        /* where sampling ended */
+} ec__ray_out;
+
+enum {
+    EC__M_BLOCKS = 1,      /* jump over transparent pyramid blocks */
+    EC__M_FIRST = 4,       /* stop at the first non-empty sample (k_stop
+                              is the sample after it) */
+    EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */
+    EC__M_ALPHA = 16,      /* opacity only: no colour, no shading */
+    EC__M_DIST = 32        /* jump by the distance map (distance) */
+};
+
+void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
+float ec__sample_t(const ec__frame *fr, int32_t k);
+void ec__march(const ec__frame *fr, const ec__ray *ray, int32_t k_start,
+               unsigned flags, ec__ray_out *o);
+/* Corridor lengths of a ray from t0 (docs/ALGORITHM.md): *db where it
+ * first enters a leaf block whose 3x3x3 block neighbourhood is not all
+ * transparent (or cap_b), *dv where it first enters a cell whose 3x3x3
+ * cell neighbourhood is not (or cap_v), searched from *db; *dv >= *db. */
+void ec__corridors(const ec__frame *fr, const ec__ray *ray, double t0,
+                   double cap_b, double cap_v, double *dv, double *db);
+/* Smallest k with t_k >= t (t >= 0). */
+int32_t ec__first_k_at_or_after(const ec__frame *fr, double t);
+
+#endif /* EC_FRAME_H */
