@@ -388,9 +388,9 @@ EC_API void ec_settings_init(ec_settings *s);
 
 /* Statistics of one level. rays counts the pixels cast; samples counts
  * the sample positions evaluated (trilinear value and TF lookup) up to
- * where each ray stopped (samples are evaluated 8 at a time, the same way
- * on every ISA, so the count does not depend on the ISA or the thread
- * count); skipped counts the lattice samples between each ray's domain
+ * where each ray stopped (samples are evaluated 8 or 16 at a time, the
+ * same way on every ISA, so the count does not depend on the ISA or the
+ * thread count); skipped counts the lattice samples between each ray's domain
  * entry and where it stopped that were never evaluated. ms is the wall
  * time of casting the level's rays, not counting the level callback. */
 typedef struct ec_level_stats {

@@ -19,7 +19,7 @@
 /* Voxels xm, x0, x0+1, xp of the row at p (byte address of voxel 0 of the
  * row), as floats in lanes 0..3. */
 EC_INLINE __m128 grow_load(const unsigned char *p, int32_t type,
-                               int32_t xm, int32_t x0, int32_t xp)
+                            int32_t xm, int32_t x0, int32_t xp)
 {
     if (xp == xm + 3) {
         switch (type) {
@@ -50,7 +50,7 @@ EC_INLINE __m128 grow_load(const unsigned char *p, int32_t type,
  * (D_x, D_y, D_z, -) at corner (i, j+b, k+c), hi[b + 2c] the same at
  * (i+1, j+b, k+c). */
 EC_INLINE void grow_cell(const ec_volume *v, int32_t type, int32_t i,
-                             int32_t j, int32_t k, __m128 lo[4], __m128 hi[4])
+                         int32_t j, int32_t k, __m128 lo[4], __m128 hi[4])
 {
     const unsigned char *base = v->data;
     const size_t row = v->row, sl = v->slice;
@@ -96,12 +96,11 @@ EC_INLINE __m128 grow_lerp(__m128 a, __m128 b, __m128 f)
     return _mm_add_ps(a, _mm_mul_ps(f, _mm_sub_ps(b, a)));
 }
 
-/* Gradients of the n samples at (ux[q], uy[q], uz[q]) into g[3 * q ..]
- * (x, y, z): ec__grad_voxel_ty's bits. */
+/* Gradients of the n samples at (ux[q], uy[q], uz[q]) into gq[q] = (g_x,
+ * g_y, g_z, -): ec__grad_voxel_ty's bits. */
 EC_INLINE void grow_gradients(const ec_volume *v, int32_t type,
-                                  const float *ux, const float *uy,
-                                  const float *uz, int32_t n, float *gx,
-                                  float *gy, float *gz)
+                              const float *ux, const float *uy,
+                              const float *uz, int32_t n, __m128 *gq)
 {
     const __m128 den = _mm_setr_ps(2.0f * v->s[0], 2.0f * v->s[1],
                                    2.0f * v->s[2], 1.0f);
@@ -110,8 +109,7 @@ EC_INLINE void grow_gradients(const ec_volume *v, int32_t type,
     for (q = 0; q < n; q++) {
         int32_t i = ec__cell(ux[q], v->n[0]), j = ec__cell(uy[q], v->n[1]);
         int32_t k = ec__cell(uz[q], v->n[2]);
-        __m128 fx, fy, fz, x0, x1, x2, x3, y0, y1, g;
-        float o[4];
+        __m128 fx, fy, fz, x0, x1, x2, x3, y0, y1;
         if (i != ci || j != cj || k != ck) {
             grow_cell(v, type, i, j, k, lo, hi);
             ci = i;
@@ -127,11 +125,7 @@ EC_INLINE void grow_gradients(const ec_volume *v, int32_t type,
         x3 = grow_lerp(lo[3], hi[3], fx);  /* (j+1, k+1) */
         y0 = grow_lerp(x0, x1, fy);
         y1 = grow_lerp(x2, x3, fy);
-        g = _mm_div_ps(grow_lerp(y0, y1, fz), den);
-        _mm_storeu_ps(o, g);
-        gx[q] = o[0];
-        gy[q] = o[1];
-        gz[q] = o[2];
+        gq[q] = _mm_div_ps(grow_lerp(y0, y1, fz), den);
     }
 }
 

@@ -302,14 +302,31 @@ EC_INLINE void kgrad_cell(const ec_volume *v, const int32_t type, kvec3 u,
 EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
                            VF g[3])
 {
-    float ux[W], uy[W], uz[W], gx[W], gy[W], gz[W];
+    float ux[W], uy[W], uz[W];
+    __m128 gq[W], c[W / 4][3];
+    int h;
     VF_STORE(ux, u.x);
     VF_STORE(uy, u.y);
     VF_STORE(uz, u.z);
-    grow_gradients(v, type, ux, uy, uz, W, gx, gy, gz);
-    g[0] = VF_LOAD(gx);
-    g[1] = VF_LOAD(gy);
-    g[2] = VF_LOAD(gz);
+    grow_gradients(v, type, ux, uy, uz, W, gq);
+    /* (g_x, g_y, g_z, -) per lane to one vector per component */
+    for (h = 0; h < W / 4; h++) {
+        __m128 a0 = gq[4 * h], a1 = gq[4 * h + 1], a2 = gq[4 * h + 2];
+        __m128 a3 = gq[4 * h + 3];
+        _MM_TRANSPOSE4_PS(a0, a1, a2, a3);
+        c[h][0] = a0;
+        c[h][1] = a1;
+        c[h][2] = a2;
+    }
+#if W == 8
+    g[0] = _mm256_set_m128(c[1][0], c[0][0]);
+    g[1] = _mm256_set_m128(c[1][1], c[0][1]);
+    g[2] = _mm256_set_m128(c[1][2], c[0][2]);
+#else
+    g[0] = c[0][0];
+    g[1] = c[0][1];
+    g[2] = c[0][2];
+#endif
 }
 
 EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,
