@@ -616,6 +616,20 @@ static ec_status validate_settings(ec_render *r, const ec_settings *st,
     if (st->gradient < 0 || st->gradient >= EC_N_GRADIENTS)
         return R_FAIL(r, EC_EINVAL, "settings: unknown gradient %d",
                       (int)st->gradient);
+    if (st->gradient == EC_GRADIENT_CELL && st->shade) {
+        /* the cell gradient divides a difference by s, not 2 s: at the
+         * volume limits (docs/LIMITS.md) its squared length could pass
+         * FLT_MAX; refuse rather than shade with infinities */
+        const ec_volume *v = r->vol;
+        double sm = v->s[0] < v->s[1] ? v->s[0] : v->s[1];
+        double g = ((double)v->vmax - (double)v->vmin) / (sm < v->s[2] ? sm : v->s[2]);
+        if (3.0 * g * g * 1.0001 > (double)FLT_MAX)
+            return R_FAIL(r, EC_EINVAL,
+                          "settings: gradient cell: differences up to %g over "
+                          "a spacing of %g mm overflow float; use voxel or field",
+                          (double)v->vmax - (double)v->vmin,
+                          (double)(sm < v->s[2] ? sm : v->s[2]));
+    }
     if (st->max_level < -1)
         return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
                       (int)st->max_level);

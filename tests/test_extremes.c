@@ -1148,6 +1148,35 @@ static void test_scalar_extremes(void **state)
         snprintf(what, sizeof what, "type %d range [%g, %g]", (int)vs.type,
                  ranges[i].lo, ranges[i].hi);
         run_both(&s, &cam, 0.0f, 0.0f, 2, what);
+        {
+            /* every gradient mode at the largest gradients: valid and
+             * lossless images, or (cell, whose differences are over s
+             * rather than 2 s) a clear refusal where its squared length
+             * would pass FLT_MAX */
+            int32_t g;
+            double gc = (ranges[i].hi - ranges[i].lo) / (double)EC_SPACING_MIN;
+            for (g = 0; g < EC_N_GRADIENTS; g++) {
+                ec_settings st;
+                img ref;
+                char w2[160];
+                settings_base(&st, 0.0f, 1, 2);
+                st.gradient = g;
+                scene_tf(&s, tf_structured(s.ctx, s.vlo, s.vhi));
+                snprintf(w2, sizeof w2, "%s gradient %s", what, ec_gradient_name(g));
+                if (g == EC_GRADIENT_CELL && 3.0 * gc * gc * 1.0001 > (double)FLT_MAX) {
+                    st.method = EC_BRUTE;
+                    assert_int_equal(ec_render_run(s.r, &cam, &st, NULL, NULL, NULL),
+                                     EC_EINVAL);
+                    assert_non_null(strstr(ec_render_last_error(s.r), "gradient cell"));
+                    st.shade = 0;   /* unshaded, the mode does not matter */
+                    assert_int_equal(ec_render_run(s.r, &cam, &st, NULL, NULL, NULL),
+                                     EC_OK);
+                    continue;
+                }
+                render_all(&s, &cam, &st, &ref, NULL, w2);
+                img_free(&ref);
+            }
+        }
         scene_close(&s);
     }
 }
