@@ -28,6 +28,10 @@
 #define VF_CVT _mm256_cvtepi32_ps
 #define VI_CVTT _mm256_cvttps_epi32
 #define VI_MIN _mm256_min_epi32
+#define VI_MAX _mm256_max_epi32
+#define VI_SUB _mm256_sub_epi32
+#define VI_CMPGT _mm256_cmpgt_epi32
+#define VI_BLEND(a, b, m) _mm256_blendv_epi8((a), (b), (m))
 #define VI_MUL _mm256_mullo_epi32
 #define VI_ADD _mm256_add_epi32
 #define VI_AND _mm256_and_si256

@@ -21,14 +21,13 @@
  *
  * Required macros: VF VI W, VF_SET1 VI_SET1 VF_ADD VF_SUB VF_MUL VF_DIV
  * VF_SQRT VF_AND VF_BLEND(a, b, m) (m ? b : a) VF_CMPGT VF_CMPLT VF_CMPNEQ (unordered: true) VF_MASK VF_CVT
- * VI_CVTT VI_MIN VI_MUL VI_ADD
+ * VI_CVTT VI_MIN VI_MAX VI_SUB VI_CMPGT VI_BLEND(a, b, m) VI_MUL VI_ADD
  * VI_AND VI_SRLI VI_SRAI VI_SLLI VF_FROMBITS
  * VF_LOAD VF_STORE VI_LOAD VI_STORE VGATHER(base, off) VIOTA KNAME(x); optional
  * KSMALL(type).
  */
 
 #include "gradient.h"
-#include "simd/grad_rows.h"
 
 typedef struct kvec3 {
     VF x, y, z;
@@ -298,35 +297,106 @@ EC_INLINE void kgrad_cell(const ec_volume *v, const int32_t type, kvec3 u,
                   VF_SET1(v->s[2]));
 }
 
-/* SPEC 4 voxel gradient: rows instead of gathers (simd/grad_rows.h). */
+/* The voxel pairs (x, x+1) at byte offsets off (x <= nx - 2 in every
+ * lane) as floats. u8 reads 4 bytes from off, or from off - 2 for a pair
+ * within the last 4 bytes of the data; 16-bit types read the pair itself;
+ * f32 reads each voxel. No read leaves the data. */
+EC_INLINE void kpair(const ec_volume *v, const int32_t type, VI off, VF *a,
+                     VF *b)
+{
+    const unsigned char *base = v->data;
+    if (type == EC_U8) {
+        const int32_t end = (int32_t)((size_t)(v->n[0] - 1) * v->elem +
+                                      (size_t)(v->n[1] - 1) * v->row +
+                                      (size_t)(v->n[2] - 1) * v->slice) + 1;
+        const VI m8 = VI_SET1(0xff);
+        VI late = VI_CMPGT(off, VI_SET1(end - 4));
+        VI g = VGATHER(base, VI_SUB(off, VI_AND(late, VI_SET1(2))));
+        g = VI_BLEND(g, VI_SRLI(g, 16), late);
+        *a = VF_CVT(VI_AND(g, m8));
+        *b = VF_CVT(VI_AND(VI_SRLI(g, 8), m8));
+    } else if (type == EC_U16) {
+        VI g = VGATHER(base, off);
+        *a = VF_CVT(VI_AND(g, VI_SET1(0xffff)));
+        *b = VF_CVT(VI_SRLI(g, 16));
+    } else if (type == EC_I16) {
+        VI g = VGATHER(base, off);
+        *a = VF_CVT(VI_SRAI(VI_SLLI(g, 16), 16));
+        *b = VF_CVT(VI_SRAI(g, 16));
+    } else {
+        *a = VF_FROMBITS(VGATHER(base, off));
+        *b = VF_FROMBITS(VGATHER(base, VI_ADD(off, VI_SET1(4))));
+    }
+}
+
+EC_INLINE VF klerp8(const VF c[8], VF fx, VF fy, VF fz)
+{
+    VF x00 = klerp(c[0], c[1], fx), x10 = klerp(c[2], c[3], fx);
+    VF x01 = klerp(c[4], c[5], fx), x11 = klerp(c[6], c[7], fx);
+    return klerp(klerp(x00, x10, fy), klerp(x01, x11, fy), fz);
+}
+
+/* SPEC 4 voxel gradient (ec__grad_voxel_ty, lane by lane): 20 pair reads
+ * cover the 32 voxels, the differences are exact float subtractions of the
+ * converted voxels, as in the scalar code. */
 EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
                            VF g[3])
 {
-    float ux[W], uy[W], uz[W];
-    __m128 gq[W], c[W / 4][3];
-    int h;
-    VF_STORE(ux, u.x);
-    VF_STORE(uy, u.y);
-    VF_STORE(uz, u.z);
-    grow_gradients(v, type, ux, uy, uz, W, gq);
-    /* (g_x, g_y, g_z, -) per lane to one vector per component */
-    for (h = 0; h < W / 4; h++) {
-        __m128 a0 = gq[4 * h], a1 = gq[4 * h + 1], a2 = gq[4 * h + 2];
-        __m128 a3 = gq[4 * h + 3];
-        _MM_TRANSPOSE4_PS(a0, a1, a2, a3);
-        c[h][0] = a0;
-        c[h][1] = a1;
-        c[h][2] = a2;
+    const VI e = VI_SET1((int32_t)v->elem), row = VI_SET1((int32_t)v->row);
+    const VI sl = VI_SET1((int32_t)v->slice), one = VI_SET1(1);
+    const VI zero = VI_SET1(0);
+    VI ix = kcell(u.x, v->n[0]), iy = kcell(u.y, v->n[1]);
+    VI iz = kcell(u.z, v->n[2]);
+    VF fx = VF_SUB(u.x, VF_CVT(ix)), fy = VF_SUB(u.y, VF_CVT(iy));
+    VF fz = VF_SUB(u.z, VF_CVT(iz));
+    VI ox0 = VI_MUL(ix, e);
+    VI oxm = VI_MUL(VI_MAX(VI_SUB(ix, one), zero), e);
+    VI oxr = VI_MUL(VI_MIN(VI_ADD(ix, one), VI_SET1(v->n[0] - 2)), e);
+    VI oy[2], oz[2], oym, oyp, ozm, ozp;
+    VF c[8], dx[8], dy[8], dz[8];
+    int b, cc;
+    oy[0] = VI_MUL(iy, row);
+    oy[1] = VI_ADD(oy[0], row);
+    oz[0] = VI_MUL(iz, sl);
+    oz[1] = VI_ADD(oz[0], sl);
+    oym = VI_MUL(VI_MAX(VI_SUB(iy, one), zero), row);
+    oyp = VI_MUL(VI_MIN(VI_ADD(iy, VI_SET1(2)), VI_SET1(v->n[1] - 1)), row);
+    ozm = VI_MUL(VI_MAX(VI_SUB(iz, one), zero), sl);
+    ozp = VI_MUL(VI_MIN(VI_ADD(iz, VI_SET1(2)), VI_SET1(v->n[2] - 1)), sl);
+    for (cc = 0; cc < 2; cc++)
+        for (b = 0; b < 2; b++) {
+            VI yz = VI_ADD(oy[b], oz[cc]);
+            VF lm, l1, r0, rp;
+            int q = 2 * b + 4 * cc;
+            kpair(v, type, VI_ADD(ox0, yz), &c[q], &c[q + 1]);
+            kpair(v, type, VI_ADD(oxm, yz), &lm, &l1);
+            kpair(v, type, VI_ADD(oxr, yz), &r0, &rp);
+            (void)l1;
+            (void)r0;
+            dx[q] = VF_SUB(c[q + 1], lm);
+            dx[q + 1] = VF_SUB(rp, c[q]);
+        }
+    for (cc = 0; cc < 2; cc++) {
+        VF m0, m1, p0, p1;
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oym), oz[cc]), &m0, &m1);
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oyp), oz[cc]), &p0, &p1);
+        dy[4 * cc] = VF_SUB(c[2 + 4 * cc], m0);
+        dy[1 + 4 * cc] = VF_SUB(c[3 + 4 * cc], m1);
+        dy[2 + 4 * cc] = VF_SUB(p0, c[4 * cc]);
+        dy[3 + 4 * cc] = VF_SUB(p1, c[1 + 4 * cc]);
     }
-#if W == 8
-    g[0] = _mm256_set_m128(c[1][0], c[0][0]);
-    g[1] = _mm256_set_m128(c[1][1], c[0][1]);
-    g[2] = _mm256_set_m128(c[1][2], c[0][2]);
-#else
-    g[0] = c[0][0];
-    g[1] = c[0][1];
-    g[2] = c[0][2];
-#endif
+    for (b = 0; b < 2; b++) {
+        VF m0, m1, p0, p1;
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[b]), ozm), &m0, &m1);
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[b]), ozp), &p0, &p1);
+        dz[2 * b] = VF_SUB(c[2 * b + 4], m0);
+        dz[1 + 2 * b] = VF_SUB(c[2 * b + 5], m1);
+        dz[2 * b + 4] = VF_SUB(p0, c[2 * b]);
+        dz[2 * b + 5] = VF_SUB(p1, c[2 * b + 1]);
+    }
+    g[0] = VF_DIV(klerp8(dx, fx, fy, fz), VF_SET1(2.0f * v->s[0]));
+    g[1] = VF_DIV(klerp8(dy, fx, fy, fz), VF_SET1(2.0f * v->s[1]));
+    g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
 }
 
 EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,

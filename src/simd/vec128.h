@@ -27,6 +27,10 @@
 #define VF_CVT _mm_cvtepi32_ps
 #define VI_CVTT _mm_cvttps_epi32
 #define VI_MIN _mm_min_epi32
+#define VI_MAX _mm_max_epi32
+#define VI_SUB _mm_sub_epi32
+#define VI_CMPGT _mm_cmpgt_epi32
+#define VI_BLEND(a, b, m) _mm_blendv_epi8((a), (b), (m))
 #define VI_MUL _mm_mullo_epi32
 #define VI_ADD _mm_add_epi32
 #define VI_AND _mm_and_si128
