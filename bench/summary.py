@@ -64,6 +64,7 @@ def main():
     t12 = read(d, "table12_ns_leaf.csv")
     isa = read(d, "isa.csv")
     thr = read(d, "threads.csv")
+    szs = read(d, "sizes.csv")
     roof = read(d, "roofline.csv")
     md = []
     w = md.append
@@ -202,6 +203,27 @@ def main():
               f"ms ({fnum(dr['distance_mb'])} MB) in the warm-up frame; not "
               "counted in its frame times.\n")
 
+    if szs:
+        w("## Frame time against image size\n")
+        w("Brute force (default gradient and `field`) and progressive, 1 "
+          f"thread, {szs[0]['frames']} frames spread over each path, best of "
+          f"{szs[0]['reps']}; ns per pixel is the median frame time over the "
+          "pixel count, and the last column progressive's time over brute "
+          "force's in the same gradient.\n")
+        rows = []
+        for r in szs:
+            b = [x for x in szs if x["scene"] == r["scene"] and
+                 x["width"] == r["width"] and x["method"] == "brute" and
+                 x["gradient"] == r["gradient"]]
+            ratio = (fnum(float(b[0]["ms_med"]) / float(r["ms_med"]), 2)
+                     if b and r["method"] != "brute" else "-")
+            rows.append([r["scene"], f"{r['width']}x{r['height']}", r["method"],
+                         r["gradient"], fnum(r["ms_med"]),
+                         fnum(r["ns_per_pixel"], 0), fnum(r["samples_per_px"], 1),
+                         ratio])
+        w(table(["scene", "image", "method", "gradient", "ms (median)",
+                 "ns/pixel", "samples/px", "brute / progressive"], rows))
+
     if isa:
         w("## Instruction sets (1 thread)\n")
         rows = []
@@ -235,11 +257,22 @@ def main():
           "bundle, `shuffled` in a random ray order. Best of "
           f"{roof[0]['reps']} runs of about {int(roof[0]['samples']) / 1e6:.0f}"
           " M samples.\n")
+        cyc = "cycles_per_sample" in roof[0]
+        if cyc:
+            w("Cycles come from the clock the tool estimates with a chain of "
+              "dependent adds (its log line gives it); the load bound is the "
+              "kernels' 5 loads a sample at the L1 load rate it measures, "
+              f"{fnum(roof[0]['load_bound_cycles'], 2)} cycles a sample: the "
+              "kernels run far above it, on the instructions that assemble "
+              "per-lane loads into vectors and on the arithmetic.\n")
         w(table(["volume", "voxels", "MB", "kernel", "order", "Msamples/s",
-                 "ns/sample"],
+                 "ns/sample"] + (["cycles/sample", "load bound"] if cyc else []),
                 [[r["volume"], f"{r['nx']}x{r['ny']}x{r['nz']}", r["mbytes"],
                   r["kernel"], r["order"], fnum(r["msamples_per_s"]),
-                  fnum(r["ns_per_sample"], 2)] for r in roof]))
+                  fnum(r["ns_per_sample"], 2)] +
+                 ([fnum(r["cycles_per_sample"], 1),
+                   fnum(r["load_bound_cycles"], 2)] if cyc else [])
+                 for r in roof]))
         ceil = {(r["volume"], r["kernel"]): float(r["msamples_per_s"])
                 for r in roof if r["order"] == "coherent"}
         frac = []
