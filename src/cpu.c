@@ -74,19 +74,26 @@ const char *ec_isa_name(int32_t isa)
     return isa_names[isa];
 }
 
+/* Index of name among the n names, or -1. */
+static int32_t name_index(const char *const *names, int32_t n, const char *name)
+{
+    int32_t i;
+    for (i = 0; i < n; i++) {
+        const char *a = names[i], *b = name;
+        while (*a && *a == *b) a++, b++;
+        if (*a == *b) return i;
+    }
+    return -1;
+}
+
 ec_status ec_isa_from_name(const char *name, int32_t *isa)
 {
     int32_t i;
     if (!name || !isa) return EC_EINVAL;
-    for (i = EC_ISA_AUTO; i <= EC_ISA_AVX2; i++) {
-        const char *a = isa_names[i], *b = name;
-        while (*a && *a == *b) a++, b++;
-        if (*a == *b) {
-            *isa = i;
-            return EC_OK;
-        }
-    }
-    return EC_EINVAL;
+    i = name_index(isa_names, EC_ISA_AVX2 + 1, name);
+    if (i < EC_ISA_AUTO) return EC_EINVAL;
+    *isa = i;
+    return EC_OK;
 }
 
 static const char *const gradient_names[EC_N_GRADIENTS] = {"field", "voxel",
@@ -102,13 +109,8 @@ ec_status ec_gradient_from_name(const char *name, int32_t *gradient)
 {
     int32_t i;
     if (!name || !gradient) return EC_EINVAL;
-    for (i = 0; i < EC_N_GRADIENTS; i++) {
-        const char *a = gradient_names[i], *b = name;
-        while (*a && *a == *b) a++, b++;
-        if (*a == *b) {
-            *gradient = i;
-            return EC_OK;
-        }
-    }
-    return EC_EINVAL;
+    i = name_index(gradient_names, EC_N_GRADIENTS, name);
+    if (i < 0) return EC_EINVAL;
+    *gradient = i;
+    return EC_OK;
 }

@@ -62,7 +62,22 @@ EC_INLINE void ec__grad_field_ty(const ec_volume *v, int32_t type,
     }
 }
 
-/* D_x, D_y, D_z at the 8 corners of cell (i, j, k), fractions in f. */
+/* Differences along one axis at the corners x0, x1 of two rows: c0 and
+ * c1 the rows at the cell's two indices on that axis, m the row one below
+ * c0 and p the row one above c1 (both clamped into the volume):
+ * lo[a] = v(c1) - v(m) (the corner on c0), hi[a] = v(p) - v(c0) (on c1). */
+EC_INLINE void ec__axis_diffs(const unsigned char *c0, const unsigned char *c1,
+                              const unsigned char *m, const unsigned char *p,
+                              size_t x0, size_t x1, int32_t type, float *lo,
+                              float *hi)
+{
+    lo[0] = ec__vox_ty(c1 + x0, type) - ec__vox_ty(m + x0, type);
+    lo[1] = ec__vox_ty(c1 + x1, type) - ec__vox_ty(m + x1, type);
+    hi[0] = ec__vox_ty(p + x0, type) - ec__vox_ty(c0 + x0, type);
+    hi[1] = ec__vox_ty(p + x1, type) - ec__vox_ty(c0 + x1, type);
+}
+
+/* D_x, D_y, D_z at the 8 corners of cell (i, j, k). */
 EC_INLINE void ec__voxel_diffs_ty(const ec_volume *v, int32_t type,
                                   int32_t i, int32_t j, int32_t k,
                                   float dx[8], float dy[8], float dz[8])
@@ -90,27 +105,13 @@ EC_INLINE void ec__voxel_diffs_ty(const ec_volume *v, int32_t type,
         }
     for (c = 0; c < 2; c++) {
         const unsigned char *z = base + z0 + (size_t)c * sl;
-        const unsigned char *r0 = z + y0, *r1 = r0 + row;
-        const unsigned char *rm = z + ym, *rp = z + yp;
-        int a;
-        for (a = 0; a < 2; a++) {
-            size_t xo = a ? x1 : x0;
-            dy[a + 4 * c] = ec__vox_ty(r1 + xo, type) - ec__vox_ty(rm + xo, type);
-            dy[a + 2 + 4 * c] = ec__vox_ty(rp + xo, type) -
-                                ec__vox_ty(r0 + xo, type);
-        }
+        ec__axis_diffs(z + y0, z + y0 + row, z + ym, z + yp, x0, x1, type,
+                       dy + 4 * c, dy + 2 + 4 * c);
     }
     for (b = 0; b < 2; b++) {
         const unsigned char *yr = base + y0 + (size_t)b * row;
-        const unsigned char *s0 = yr + z0, *s1 = s0 + sl;
-        const unsigned char *sm = yr + zm, *sp = yr + zp;
-        int a;
-        for (a = 0; a < 2; a++) {
-            size_t xo = a ? x1 : x0;
-            dz[a + 2 * b] = ec__vox_ty(s1 + xo, type) - ec__vox_ty(sm + xo, type);
-            dz[a + 2 * b + 4] = ec__vox_ty(sp + xo, type) -
-                                ec__vox_ty(s0 + xo, type);
-        }
+        ec__axis_diffs(yr + z0, yr + z0 + sl, yr + zm, yr + zp, x0, x1, type,
+                       dz + 2 * b, dz + 2 * b + 4);
     }
 }
 
