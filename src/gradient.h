@@ -23,17 +23,6 @@
 
 #include "internal.h"
 
-/* Voxel value of a type as float (exact). */
-EC_INLINE float ec__vox_ty(const unsigned char *p, int32_t type)
-{
-    switch (type) {
-    case EC_U8: return (float)*p;
-    case EC_U16: { uint16_t x; ec_memcpy(&x, p, 2); return (float)x; }
-    case EC_I16: { int16_t x; ec_memcpy(&x, p, 2); return (float)x; }
-    default: { float x; ec_memcpy(&x, p, 4); return x; }
-    }
-}
-
 /* Trilinear interpolation of 8 corner values c[x + 2y + 4z] with the
  * fractions f (SPEC 1's lerps and order). */
 EC_INLINE float ec__lerp8(const float c[8], float fx, float fy, float fz)

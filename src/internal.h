@@ -62,18 +62,29 @@ struct ec_volume {
     float vmin, vmax;        /* value range of all voxels */
 };
 
-/* Voxel value as float (exact for u8/u16/i16/f32). */
-static inline float ec__voxel(const ec_volume *v, int32_t i, int32_t j,
-                              int32_t k)
+#if defined(__GNUC__)
+#define EC_INLINE static inline __attribute__((always_inline))
+#else
+#define EC_INLINE static inline
+#endif
+
+/* The voxel of a type at p as float (exact for u8/u16/i16/f32). */
+EC_INLINE float ec__vox_ty(const unsigned char *p, int32_t type)
 {
-    const unsigned char *p = v->data + (size_t)i * v->elem +
-                             (size_t)j * v->row + (size_t)k * v->slice;
-    switch (v->type) {
+    switch (type) {
     case EC_U8: return (float)*p;
     case EC_U16: { uint16_t x; ec_memcpy(&x, p, 2); return (float)x; }
     case EC_I16: { int16_t x; ec_memcpy(&x, p, 2); return (float)x; }
     default: { float x; ec_memcpy(&x, p, 4); return x; }
     }
+}
+
+/* Voxel value as float (exact for u8/u16/i16/f32). */
+static inline float ec__voxel(const ec_volume *v, int32_t i, int32_t j,
+                              int32_t k)
+{
+    return ec__vox_ty(v->data + (size_t)i * v->elem + (size_t)j * v->row +
+                      (size_t)k * v->slice, v->type);
 }
 
 /* Cell index along one axis of a domain coordinate (u >= 0). */
@@ -84,12 +95,6 @@ static inline int32_t ec__cell(float u, int32_t n)
 }
 
 #define EC__LERP(a, b, f) ((a) + (f) * ((b) - (a)))
-
-#if defined(__GNUC__)
-#define EC_INLINE static inline __attribute__((always_inline))
-#else
-#define EC_INLINE static inline
-#endif
 
 /* The 8 corners of cell (i, j, k) as floats: c[x + 2y + 4z] (x neighbours
  * are adjacent in memory in every layout). type is v->type, passed

@@ -294,14 +294,8 @@ static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
 EC_INLINE float voxel_ty(const ec_volume *v, int32_t type, int32_t i,
                          int32_t j, int32_t k)
 {
-    const unsigned char *p = v->data + (size_t)i * v->elem +
-                             (size_t)j * v->row + (size_t)k * v->slice;
-    switch (type) {
-    case EC_U8: return (float)*p;
-    case EC_U16: { uint16_t x; ec_memcpy(&x, p, 2); return (float)x; }
-    case EC_I16: { int16_t x; ec_memcpy(&x, p, 2); return (float)x; }
-    default: { float x; ec_memcpy(&x, p, 4); return x; }
-    }
+    return ec__vox_ty(v->data + (size_t)i * v->elem + (size_t)j * v->row +
+                      (size_t)k * v->slice, type);
 }
 
 /* Nearest voxel along one axis, 0 <= u <= n-1: floor(u) + 1 when the
