@@ -793,9 +793,9 @@ int main(int argc, char **argv)
                         "and reps must be >= 1, step >= 0\n");
         return 2;
     }
-    if (ec_io_read_nrrd(argv[1], &iv, msg, sizeof msg) != EC_OK ||
-        ec_io_read_path(argv[2], &sc.cams, &sc.n_cams, msg, sizeof msg) != EC_OK ||
-        ec_io_read_tf(argv[3], &sc.nodes, &sc.n_nodes, msg, sizeof msg) != EC_OK) {
+    if (ec_io_read_nrrd(argv[1], NULL, &iv, msg, sizeof msg) != EC_OK ||
+        ec_io_read_path(argv[2], NULL, &sc.cams, &sc.n_cams, msg, sizeof msg) != EC_OK ||
+        ec_io_read_tf(argv[3], NULL, &sc.nodes, &sc.n_nodes, msg, sizeof msg) != EC_OK) {
         fprintf(stderr, "bench: %s\n", msg);
         return 1;
     }
@@ -851,8 +851,8 @@ int main(int argc, char **argv)
     ec_volume_destroy(sc.vol);
     ec_ctx_destroy(sc.ctx);
     ec_io_volume_free(&iv);
-    ec_io_free(sc.cams);
-    ec_io_free(sc.nodes);
+    ec_io_free(NULL, sc.cams);
+    ec_io_free(NULL, sc.nodes);
     free(sc.cam_of_frame);
     return rc ? 1 : bad ? 1 : 0;
 }

@@ -466,7 +466,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "roofline: --csv and --tf are required, reps >= 1\n");
         return 2;
     }
-    if (ec_io_read_tf(tf_path, &nodes, &n_nodes, msg, sizeof msg) != EC_OK) {
+    if (ec_io_read_tf(tf_path, NULL, &nodes, &n_nodes, msg, sizeof msg) != EC_OK) {
         fprintf(stderr, "roofline: %s\n", msg);
         return 1;
     }
@@ -519,8 +519,8 @@ int main(int argc, char **argv)
         }
         memset(&rv, 0, sizeof rv);
         rv.name = argv[i + 1];
-        if (ec_io_read_nrrd(argv[i + 2], &iv, msg, sizeof msg) != EC_OK ||
-            ec_io_read_tf(argv[i + 3], &vn, &nvn, msg, sizeof msg) != EC_OK) {
+        if (ec_io_read_nrrd(argv[i + 2], NULL, &iv, msg, sizeof msg) != EC_OK ||
+            ec_io_read_tf(argv[i + 3], NULL, &vn, &nvn, msg, sizeof msg) != EC_OK) {
             fprintf(stderr, "roofline: %s\n", msg);
             rc = 1;
             break;
@@ -528,11 +528,11 @@ int main(int argc, char **argv)
         i += 3;
         ec_io_volume_desc(&iv, 1, &vd);
         rc = bench_desc(ctx, csv, &vd, vn, nvn, &rv, target, reps);
-        ec_io_free(vn);
+        ec_io_free(NULL, vn);
         ec_io_volume_free(&iv);
     }
     fclose(csv);
-    ec_io_free(nodes);
+    ec_io_free(NULL, nodes);
     ec_ctx_destroy(ctx);
     return rc;
 }

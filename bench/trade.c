@@ -295,9 +295,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "trade: bad option value\n");
         return 2;
     }
-    if (ec_io_read_nrrd(argv[1], &iv, msg, sizeof msg) != EC_OK ||
-        ec_io_read_path(argv[2], &sc.cams, &sc.n_cams, msg, sizeof msg) != EC_OK ||
-        ec_io_read_tf(argv[3], &nodes, &n_nodes, msg, sizeof msg) != EC_OK) {
+    if (ec_io_read_nrrd(argv[1], NULL, &iv, msg, sizeof msg) != EC_OK ||
+        ec_io_read_path(argv[2], NULL, &sc.cams, &sc.n_cams, msg, sizeof msg) != EC_OK ||
+        ec_io_read_tf(argv[3], NULL, &nodes, &n_nodes, msg, sizeof msg) != EC_OK) {
         fprintf(stderr, "trade: %s\n", msg);
         return 1;
     }
@@ -596,8 +596,8 @@ int main(int argc, char **argv)
     ec_volume_destroy(sc.vol);
     ec_ctx_destroy(sc.ctx);
     ec_io_volume_free(&iv);
-    ec_io_free(sc.cams);
-    ec_io_free(nodes);
+    ec_io_free(NULL, sc.cams);
+    ec_io_free(NULL, nodes);
     for (i = 0; i < NSET; i++) free(E[i].zerr);
     free(gold);
     free(goldz);

@@ -895,7 +895,7 @@ static void app_free(app *a)
     ec_pyramid_destroy(a->pyr);
     ec_volume_destroy(a->vol);
     ec_ctx_destroy(a->ctx);
-    if (a->cams) ec_io_free(a->cams);
+    if (a->cams) ec_io_free(NULL, a->cams);
     free(a->runs);
     free(a->fr);
     free(a->tmp);
@@ -945,9 +945,9 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
 
     memset(&iov, 0, sizeof iov);
     if (ends_with(o->volume, ".nrrd") || ends_with(o->volume, ".nhdr"))
-        st = ec_io_read_nrrd(o->volume, &iov, msg, sizeof msg);
+        st = ec_io_read_nrrd(o->volume, NULL, &iov, msg, sizeof msg);
     else
-        st = ec_io_read_raw(o->volume, o->dims, o->type, o->spacing, &iov,
+        st = ec_io_read_raw(o->volume, NULL, o->dims, o->type, o->spacing, &iov,
                             msg, sizeof msg);
     if (st != EC_OK) {
         ec_io_volume_free(&iov);
@@ -971,14 +971,14 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
     ec_io_volume_free(&iov);
 
     msg[0] = '\0';
-    st = ec_io_read_tf(o->tf, &nodes, &n_nodes, msg, sizeof msg);
+    st = ec_io_read_tf(o->tf, NULL, &nodes, &n_nodes, msg, sizeof msg);
     if (st != EC_OK) {
-        if (nodes) ec_io_free(nodes);
+        if (nodes) ec_io_free(NULL, nodes);
         return io_fail("reading transfer function", o->tf, st, msg);
     }
     st = ec_tf_create_from_nodes(a->ctx, nodes, n_nodes, TF_ENTRIES, 0.0f,
                                  &tf);
-    ec_io_free(nodes);
+    ec_io_free(NULL, nodes);
     if (st != EC_OK) {
         char what[MSG_SIZE];
         snprintf(what, sizeof what, "transfer function %s", o->tf);
@@ -987,9 +987,9 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
 
     if (o->path) {
         msg[0] = '\0';
-        st = ec_io_read_path(o->path, &a->cams, &a->n_cams, msg, sizeof msg);
+        st = ec_io_read_path(o->path, NULL, &a->cams, &a->n_cams, msg, sizeof msg);
         if (st != EC_OK) {
-            if (a->cams) ec_io_free(a->cams);
+            if (a->cams) ec_io_free(NULL, a->cams);
             a->cams = NULL;
             ec_tf_destroy(tf);
             return io_fail("reading camera path", o->path, st, msg);

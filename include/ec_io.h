@@ -8,8 +8,8 @@
  * WITH_EXR=0) and gzip NRRD without zlib return EC_EUNSUPPORTED;
  * ec_io_features() tells which are present.
  *
- * Unlike the core, these functions allocate with libc malloc and do file
- * I/O by path. They keep no global state and are thread-safe on distinct
+ * Unlike the core, these functions do file I/O by path and allocate (with
+ * the allocator of their ec_io_read_options, libc by default). They keep no global state and are thread-safe on distinct
  * arguments. On failure a message is written to msg (msg_size bytes, may be
  * NULL/0).
  */
@@ -53,6 +53,44 @@ EC_API ec_status ec_io_write_exr(const char *path, int32_t width,
                                  const float *const *planes, char *msg,
                                  size_t msg_size);
 
+/* Options of every reader (ec_io_read_nrrd, ec_io_read_raw, ec_io_read_tf,
+ * ec_io_read_path): where the memory comes from and how much a file may ask
+ * for. A reader checks the limits against the header (and, for compressed
+ * data, the file's size) before it allocates anything for the data, and
+ * again while it inflates, so a hostile file costs at most the limits.
+ * Pass NULL for the defaults of ec_io_read_options_init. A limit of 0 means
+ * "no limit of this kind" (the size arithmetic is still checked). */
+typedef struct ec_io_read_options {
+    size_t struct_size;     /* sizeof(ec_io_read_options) */
+    ec_allocator allocator; /* every allocation of the reader and the
+                               memory it returns; alloc == NULL: libc.
+                               The returned memory is freed with
+                               ec_io_volume_free / ec_io_free, which use
+                               the same allocator */
+    int32_t max_dim;        /* largest size of one axis; default 16384 */
+    uint64_t max_voxels;    /* largest nx*ny*nz; default 2^30 */
+    uint64_t max_bytes;     /* largest voxel data as stored in memory
+                               after decoding; default 2^30 (1 GiB) */
+    uint32_t max_ratio;     /* largest compression ratio of encoded data
+                               (decoded bytes / encoded bytes in the file);
+                               default 256 */
+    int32_t max_records;    /* text readers: most TF nodes or path
+                               cameras; default 2^20 */
+    uint32_t flags;         /* EC_IO_READ_* */
+} ec_io_read_options;
+
+enum {
+    /* A detached NRRD header (.nhdr) may name any data file: an absolute
+     * path or one that leaves the header's directory through "..". By
+     * default only a relative name without ".." components is accepted
+     * (a file in the header's directory or below it; symbolic links are
+     * followed as the file system resolves them). */
+    EC_IO_READ_ANY_DATA_FILE = 1u << 0
+};
+
+/* Fills *o with the defaults above (libc allocator, no flags). */
+EC_API void ec_io_read_options_init(ec_io_read_options *o);
+
 /* A volume read from a file: packed voxels, x fastest, ready for an
  * ec_volume_desc. Free with ec_io_volume_free. */
 typedef struct ec_io_volume {
@@ -60,23 +98,32 @@ typedef struct ec_io_volume {
     int32_t type;        /* EC_U8, EC_U16, EC_I16, EC_F32 */
     float spacing[3];
     float origin[3];
-    void *data;          /* malloc'ed */
+    void *data;          /* from the reader options' allocator */
     size_t bytes;
+    ec_allocator allocator; /* the allocator data came from */
 } ec_io_volume;
 
 /* Reads .nrrd (attached) or .nhdr (detached data file), raw or gzip
  * encoding, little or big endian; "spacings" or "space directions" (axis
  * aligned; negative directions are flipped so that spacing > 0 and world
  * positions are kept) and "space origin". Types: uchar/uint8, ushort/uint16,
- * short/int16, float; int32 data is converted to int16 when it fits. */
-EC_API ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out,
-                                 char *msg, size_t msg_size);
+ * short/int16, float; int32 data is converted to int16 when it fits.
+ * opt may be NULL (defaults). A limit exceeded gives EC_EOVERFLOW, a data
+ * file refused by the EC_IO_READ_ANY_DATA_FILE rule EC_EINVAL. */
+EC_API ec_status ec_io_read_nrrd(const char *path,
+                                 const ec_io_read_options *opt,
+                                 ec_io_volume *out, char *msg,
+                                 size_t msg_size);
 
-/* Reads a headerless raw file of the given dims and type (little endian). */
-EC_API ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
-                                int32_t type, const float spacing[3],
-                                ec_io_volume *out, char *msg, size_t msg_size);
+/* Reads a headerless raw file of the given dims and type (little endian).
+ * opt may be NULL (defaults). */
+EC_API ec_status ec_io_read_raw(const char *path,
+                                const ec_io_read_options *opt,
+                                const int32_t dims[3], int32_t type,
+                                const float spacing[3], ec_io_volume *out,
+                                char *msg, size_t msg_size);
 
+/* Frees v->data with v->allocator and zeroes *v; NULL is accepted. */
 EC_API void ec_io_volume_free(ec_io_volume *v);
 
 /* Fills *desc (initialized as by ec_volume_desc_init) to describe v:
@@ -86,17 +133,22 @@ EC_API void ec_io_volume_desc(const ec_io_volume *v, int32_t borrow,
                               ec_volume_desc *desc);
 
 /* Reads transfer-function nodes "value r g b a" (one a line, '#' comments,
- * ascending values) into *nodes (malloc'ed, 5 floats a node). */
-EC_API ec_status ec_io_read_tf(const char *path, float **nodes, int32_t *n,
-                               char *msg, size_t msg_size);
+ * ascending values) into *nodes (5 floats a node, from opt's allocator;
+ * opt may be NULL). More than opt->max_records nodes: EC_EOVERFLOW. */
+EC_API ec_status ec_io_read_tf(const char *path,
+                               const ec_io_read_options *opt, float **nodes,
+                               int32_t *n, char *msg, size_t msg_size);
 
 /* Reads a camera path: one camera a line "x y z dx dy dz ux uy uz" (mm),
- * '#' comments, into *cams (malloc'ed, 9 floats a camera). */
-EC_API ec_status ec_io_read_path(const char *path, float **cams, int32_t *n,
-                                 char *msg, size_t msg_size);
+ * '#' comments, into *cams (9 floats a camera, from opt's allocator; opt
+ * may be NULL). More than opt->max_records cameras: EC_EOVERFLOW. */
+EC_API ec_status ec_io_read_path(const char *path,
+                                 const ec_io_read_options *opt, float **cams,
+                                 int32_t *n, char *msg, size_t msg_size);
 
-/* Frees memory returned by ec_io_read_tf / ec_io_read_path. */
-EC_API void ec_io_free(void *p);
+/* Frees memory returned by ec_io_read_tf / ec_io_read_path, given the
+ * options (or NULL) that read it. */
+EC_API void ec_io_free(const ec_io_read_options *opt, void *p);
 
 #ifdef __cplusplus
 }

@@ -6,6 +6,8 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "ec_io.h"
+
 /* printf-style message into msg (msg_size bytes); nothing if msg is NULL or
  * msg_size is 0. Defined in io_text.c. */
 void ec__io_msg(char *msg, size_t msg_size, const char *fmt, ...)
@@ -24,5 +26,20 @@ enum { LINE_OK = 1, LINE_EOF = 0, LINE_LONG = -1, LINE_ERR = -2,
  * the line is consumed when swallow is non-zero (so that a caller can go
  * on counting lines), else left unread. Defined in io_text.c. */
 int ec__io_read_line(FILE *f, char *buf, size_t cap, int swallow);
+
+/* Resolves reader options: NULL or a short struct_size gives the defaults
+ * for the missing fields, a NULL allocator the libc one. EC_EINVAL (with
+ * a message) for an unusable struct_size, a half-set allocator or a
+ * negative limit. Defined in io_text.c. */
+ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,
+                         const char *who, char *msg, size_t msg_size);
+
+/* Allocation through resolved options (64-byte aligned; size 0 allowed). */
+void *ec__io_alloc(const ec_io_read_options *o, size_t size);
+void ec__io_free(const ec_io_read_options *o, void *p);
+/* Grows (or shrinks) a block by alloc + copy + free: ec_allocator has no
+ * realloc. keep bytes of p are copied; p is freed only on success. */
+void *ec__io_realloc(const ec_io_read_options *o, void *p, size_t keep,
+                     size_t size);
 
 #endif /* EC_IO_INTERNAL_H */

@@ -57,7 +57,7 @@ typedef struct nrrd_hdr {
     int space_dim;         /* from "space dimension"; 0: not given */
     long line_skip;
     long byte_skip;        /* -1: data are the last bytes of the file */
-    char *data_file;       /* malloc'ed, NULL: attached */
+    char *data_file;       /* from the options allocator; NULL: attached */
     unsigned seen;         /* NF_* bits of the fields already given */
 } nrrd_hdr;
 
@@ -261,6 +261,7 @@ typedef struct nrrd_err {
     size_t msg_size;
     const char *path;
     long line;
+    const ec_io_read_options *opt; /* resolved: allocator and limits */
 } nrrd_err;
 
 #if defined(__GNUC__)
@@ -467,7 +468,7 @@ static ec_status nrrd_field_datafile(nrrd_hdr *h, char *v,
                          "formatted multi-file 'data file' is not "
                          "supported");
     len = strlen(v);
-    h->data_file = (char *)malloc(len + 1);
+    h->data_file = (char *)ec__io_alloc(e->opt, len + 1);
     if (h->data_file == NULL)
         return nrrd_fail(e, EC_ENOMEM, "out of memory");
     memcpy(h->data_file, v, len + 1);
@@ -675,11 +676,11 @@ static ec_status nrrd_read_raw_data(FILE *f, const nrrd_hdr *h, size_t need,
         if (fseek(f, -(long)need, SEEK_END) != 0)
             return nrrd_fail(e, EC_EIO, "cannot seek in the data file");
     } else if (h->byte_skip > 0) {
-        scratch = (unsigned char *)malloc(NRRD_CHUNK);
+        scratch = (unsigned char *)ec__io_alloc(e->opt, NRRD_CHUNK);
         if (scratch == NULL)
             return nrrd_fail(e, EC_ENOMEM, "out of memory");
         st = nrrd_skip_bytes(f, scratch, (size_t)h->byte_skip, e);
-        free(scratch);
+        ec__io_free(e->opt, scratch);
         if (st != EC_OK)
             return st;
     }
@@ -703,14 +704,14 @@ static ec_status nrrd_read_raw_data(FILE *f, const nrrd_hdr *h, size_t need,
             return nrrd_fail(e, EC_EIO, "cannot seek in the data file");
     }
 
-    buf = (unsigned char *)malloc(need);
+    buf = (unsigned char *)ec__io_alloc(e->opt, need);
     if (buf == NULL)
         return nrrd_fail(e, EC_ENOMEM, "out of memory (%lu bytes of data)",
                          (unsigned long)need);
     got = fread(buf, 1, need, f);
     if (got < need) {
         int err = ferror(f);
-        free(buf);
+        ec__io_free(e->opt, buf);
         if (err)
             return nrrd_fail(e, EC_EIO, "read error in the data");
         return nrrd_fail(e, EC_EFORMAT,
@@ -722,10 +723,26 @@ static ec_status nrrd_read_raw_data(FILE *f, const nrrd_hdr *h, size_t need,
 }
 
 #if NRRD_HAVE_ZLIB
+static voidpf nrrd_zalloc(voidpf user, uInt items, uInt size)
+{
+    const ec_io_read_options *o = (const ec_io_read_options *)user;
+    if (size != 0 && items > (uInt)-1 / size)
+        return Z_NULL;
+    return ec__io_alloc(o, (size_t)items * size);
+}
+
+static void nrrd_zfree(voidpf user, voidpf p)
+{
+    ec__io_free((const ec_io_read_options *)user, p);
+}
+
 /* Gzip (or zlib) encoding: inflates, drops byte_skip bytes of the
  * decompressed stream, keeps the next `need` bytes. The output buffer grows
  * with the data actually decompressed, so a lying header over a small file
- * never allocates the full claimed size. */
+ * never allocates the full claimed size. With a ratio limit, a file whose
+ * size cannot hold `skip + need` bytes at that ratio is refused before
+ * inflating, and inflating stops as soon as the output outgrows the input
+ * read so far times the ratio (plus one chunk). */
 static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
                                      unsigned char **out, const nrrd_err *e)
 {
@@ -736,6 +753,8 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
     size_t cap = 0;
     size_t have = 0;
     size_t skip = h->byte_skip > 0 ? (size_t)h->byte_skip : 0;
+    const uint32_t ratio = e->opt->max_ratio;
+    double consumed = 0.0, produced_all = 0.0;
     int eof = 0;
     int zr;
     ec_status st = EC_OK;
@@ -744,13 +763,40 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
     if (h->byte_skip == -1)
         return nrrd_fail(e, EC_EFORMAT,
                          "byte skip -1 is only valid with raw encoding");
+    if (ratio > 0) {
+        /* The encoded bytes left in the file bound what they can decode
+         * to. */
+        long pos = ftell(f);
+        if (pos >= 0 && fseek(f, 0, SEEK_END) == 0) {
+            long end = ftell(f);
+            if (fseek(f, pos, SEEK_SET) != 0)
+                return nrrd_fail(e, EC_EIO, "cannot seek in the data file");
+            if (end >= pos) {
+                double enc = (double)(end - pos);
+                double dec = (double)need + (double)skip;
+                if (dec > enc * (double)ratio + (double)NRRD_CHUNK)
+                    return nrrd_fail(
+                        e, EC_EOVERFLOW,
+                        "gzip data of %ld bytes would decode to %.0f "
+                        "bytes: ratio above the reader's max_ratio %lu",
+                        end - pos, dec, (unsigned long)ratio);
+            }
+        } else {
+            clearerr(f);
+            if (pos >= 0 && fseek(f, pos, SEEK_SET) != 0)
+                return nrrd_fail(e, EC_EIO, "cannot seek in the data file");
+        }
+    }
     memset(&zs, 0, sizeof zs);
+    zs.zalloc = nrrd_zalloc;
+    zs.zfree = nrrd_zfree;
+    zs.opaque = (voidpf)e->opt;
     if (inflateInit2(&zs, 15 + 32) != Z_OK)
         return nrrd_fail(e, EC_ENOMEM, "cannot initialize zlib");
-    in = (unsigned char *)malloc(NRRD_CHUNK);
-    scratch = (unsigned char *)malloc(NRRD_CHUNK);
+    in = (unsigned char *)ec__io_alloc(e->opt, NRRD_CHUNK);
+    scratch = (unsigned char *)ec__io_alloc(e->opt, NRRD_CHUNK);
     cap = need < ((size_t)1 << 20) ? need : ((size_t)1 << 20);
-    buf = (unsigned char *)malloc(cap);
+    buf = (unsigned char *)ec__io_alloc(e->opt, cap);
     if (in == NULL || scratch == NULL || buf == NULL) {
         st = nrrd_fail(e, EC_ENOMEM, "out of memory");
         goto done;
@@ -779,7 +825,8 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
         } else {
             if (have == cap) {
                 size_t ncap = cap > need / 2 ? need : cap * 2;
-                unsigned char *nb = (unsigned char *)realloc(buf, ncap);
+                unsigned char *nb =
+                    (unsigned char *)ec__io_realloc(e->opt, buf, have, ncap);
                 if (nb == NULL) {
                     st = nrrd_fail(e, EC_ENOMEM,
                                    "out of memory (%lu bytes of data)",
@@ -791,19 +838,34 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
             }
             dst = buf + have;
             room = cap - have;
-            if (room > ((size_t)1 << 30))
-                room = (size_t)1 << 30;
+            /* At most 1 MiB a call, so that the ratio check below runs
+             * before the output can outgrow it by much. */
+            if (room > ((size_t)1 << 20))
+                room = (size_t)1 << 20;
         }
         zs.next_out = dst;
         zs.avail_out = (uInt)room;
         before_out = zs.avail_out;
-        zr = inflate(&zs, Z_NO_FLUSH);
+        {
+            uInt before_in = zs.avail_in;
+            zr = inflate(&zs, Z_NO_FLUSH);
+            consumed += (double)(before_in - zs.avail_in);
+        }
         {
             size_t produced = (size_t)(before_out - zs.avail_out);
             if (skip > 0)
                 skip -= produced;
             else
                 have += produced;
+            produced_all += (double)produced;
+        }
+        if (ratio > 0 &&
+            produced_all > consumed * (double)ratio + (double)NRRD_CHUNK) {
+            st = nrrd_fail(e, EC_EOVERFLOW,
+                           "gzip data decode to more than max_ratio %lu "
+                           "times their size (%.0f bytes from %.0f)",
+                           (unsigned long)ratio, produced_all, consumed);
+            goto done;
         }
         if (zr == Z_STREAM_END) {
             if (have >= need)
@@ -845,9 +907,9 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
     buf = NULL;
 done:
     inflateEnd(&zs);
-    free(in);
-    free(scratch);
-    free(buf);
+    ec__io_free(e->opt, in);
+    ec__io_free(e->opt, scratch);
+    ec__io_free(e->opt, buf);
     return st;
 }
 #endif
@@ -895,7 +957,8 @@ static void nrrd_flip(unsigned char *d, const size_t n[3], size_t elem,
 
 /* Directory part of path (with the trailing separator) + name, unless name
  * is absolute. */
-static char *nrrd_join(const char *path, const char *name)
+static char *nrrd_join(const ec_io_read_options *o, const char *path,
+                        const char *name)
 {
     size_t dir = 0;
     size_t i;
@@ -920,12 +983,66 @@ static char *nrrd_join(const char *path, const char *name)
     }
     if (nl > SIZE_MAX - dir - 1)
         return NULL;
-    r = (char *)malloc(dir + nl + 1);
+    r = (char *)ec__io_alloc(o, dir + nl + 1);
     if (r == NULL)
         return NULL;
     memcpy(r, path, dir);
     memcpy(r + dir, name, nl + 1);
     return r;
+}
+
+/* 1 if a detached data file name stays in the header's directory or
+ * below it: relative, and no ".." component. */
+static int nrrd_data_file_local(const char *name)
+{
+    const char *p = name;
+    if (name[0] == '/')
+        return 0;
+#if defined(_WIN32)
+    if (name[0] == '\\' || (name[0] != '\0' && name[1] == ':'))
+        return 0;
+#endif
+    while (*p != '\0') {
+        const char *q = p;
+        while (*q != '\0' && *q != '/'
+#if defined(_WIN32)
+               && *q != '\\'
+#endif
+        )
+            q++;
+        if (q - p == 2 && p[0] == '.' && p[1] == '.')
+            return 0;
+        p = *q != '\0' ? q + 1 : q;
+    }
+    return 1;
+}
+
+/* Checks the sizes against the reader's limits, before any data are
+ * allocated: axis sizes, voxel count, and the bytes of the data buffer
+ * (the decoded samples as stored in the file, `need`). */
+static ec_status nrrd_limits(const ec_io_read_options *o, const size_t n[3],
+                             size_t nvox, size_t need, const nrrd_err *e)
+{
+    int a;
+    for (a = 0; a < 3; ++a)
+        if (o->max_dim > 0 && n[a] > (size_t)o->max_dim)
+            return nrrd_fail(e, EC_EOVERFLOW,
+                             "size %lu of axis %d is above the reader's "
+                             "max_dim %ld",
+                             (unsigned long)n[a], a, (long)o->max_dim);
+    if (o->max_voxels > 0 && (uint64_t)nvox > o->max_voxels)
+        return nrrd_fail(e, EC_EOVERFLOW,
+                         "%lux%lux%lu = %.0f voxels is above the reader's "
+                         "max_voxels %.0f",
+                         (unsigned long)n[0], (unsigned long)n[1],
+                         (unsigned long)n[2], (double)nvox,
+                         (double)o->max_voxels);
+    if (o->max_bytes > 0 && (uint64_t)need > o->max_bytes)
+        return nrrd_fail(e, EC_EOVERFLOW,
+                         "%.0f bytes of data are above the reader's "
+                         "max_bytes %.0f",
+                         (double)need, (double)o->max_bytes);
+    return EC_OK;
 }
 
 /* Checks the header after the last line; fills voxel counts. */
@@ -1060,9 +1177,10 @@ static int nrrd_i32_to_i16(unsigned char *d, size_t n, size_t *bad)
 
 /* ----------------------------------------------------------- public */
 
-ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
-                          size_t msg_size)
+ec_status ec_io_read_nrrd(const char *path, const ec_io_read_options *opt,
+                          ec_io_volume *out, char *msg, size_t msg_size)
 {
+    ec_io_read_options o;
     nrrd_hdr h;
     nrrd_err e;
     FILE *hf = NULL;
@@ -1085,11 +1203,15 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
         ec__io_msg(msg, msg_size, "ec_io_read_nrrd: NULL argument");
         return EC_EINVAL;
     }
+    st = ec__io_options(opt, &o, "ec_io_read_nrrd", msg, msg_size);
+    if (st != EC_OK)
+        return st;
     memset(&h, 0, sizeof h);
     e.msg = msg;
     e.msg_size = msg_size;
     e.path = path;
     e.line = 0;
+    e.opt = &o;
 
     hf = fopen(path, "rb");
     if (hf == NULL) {
@@ -1097,7 +1219,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
                  strerror(errno));
         return EC_EIO;
     }
-    line = (char *)malloc(NRRD_LINE_MAX + 1);
+    line = (char *)ec__io_alloc(&o, NRRD_LINE_MAX + 1);
     if (line == NULL) {
         st = nrrd_fail(&e, EC_ENOMEM, "out of memory");
         goto done;
@@ -1160,10 +1282,22 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
         st = nrrd_fail(&e, EC_EOVERFLOW, "volume size overflows");
         goto done;
     }
+    st = nrrd_limits(&o, n, nvox, need, &e);
+    if (st != EC_OK)
+        goto done;
 
     /* Data source. */
     if (h.data_file != NULL) {
-        data_path = nrrd_join(path, h.data_file);
+        if (!(o.flags & EC_IO_READ_ANY_DATA_FILE) &&
+            !nrrd_data_file_local(h.data_file)) {
+            st = nrrd_fail(&e, EC_EINVAL,
+                           "data file '%.200s' is outside the header's "
+                           "directory (absolute or through '..'); "
+                           "EC_IO_READ_ANY_DATA_FILE allows it",
+                           h.data_file);
+            goto done;
+        }
+        data_path = nrrd_join(&o, path, h.data_file);
         if (data_path == NULL) {
             st = nrrd_fail(&e, EC_ENOMEM, "out of memory");
             goto done;
@@ -1216,7 +1350,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
             goto done;
         }
         need = nvox * 2;
-        shrunk = (unsigned char *)realloc(data, need);
+        shrunk = (unsigned char *)ec__io_realloc(&o, data, need, need);
         if (shrunk != NULL)
             data = shrunk;
     }
@@ -1240,6 +1374,7 @@ ec_status ec_io_read_nrrd(const char *path, ec_io_volume *out, char *msg,
     }
     out->data = data;
     out->bytes = need;
+    out->allocator = o.allocator;
     data = NULL;
 
 done:
@@ -1247,10 +1382,10 @@ done:
         fclose(df);
     if (hf != NULL)
         fclose(hf);
-    free(line);
-    free(data_path);
-    free(h.data_file);
-    free(data);
+    ec__io_free(&o, line);
+    ec__io_free(&o, data_path);
+    ec__io_free(&o, h.data_file);
+    ec__io_free(&o, data);
     if (st != EC_OK && out != NULL)
         memset(out, 0, sizeof *out);
     return st;
@@ -1267,10 +1402,15 @@ static size_t nrrd_type_size(int32_t type)
     }
 }
 
-ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
-                         int32_t type, const float spacing[3],
-                         ec_io_volume *out, char *msg, size_t msg_size)
+ec_status ec_io_read_raw(const char *path, const ec_io_read_options *opt,
+                         const int32_t dims[3], int32_t type,
+                         const float spacing[3], ec_io_volume *out, char *msg,
+                         size_t msg_size)
 {
+    ec_io_read_options o;
+    nrrd_err e;
+    size_t n[3];
+    ec_status st;
     FILE *f;
     size_t elem = nrrd_type_size(type);
     size_t nvox = 1, need = 0, got;
@@ -1284,6 +1424,9 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
         ec__io_msg(msg, msg_size, "ec_io_read_raw: NULL argument");
         return EC_EINVAL;
     }
+    st = ec__io_options(opt, &o, "ec_io_read_raw", msg, msg_size);
+    if (st != EC_OK)
+        return st;
     if (elem == 0) {
         ec__io_msg(msg, msg_size, "ec_io_read_raw: unknown type %d",
                  (int)type);
@@ -1309,6 +1452,16 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
         ec__io_msg(msg, msg_size, "ec_io_read_raw: size overflows");
         return EC_EOVERFLOW;
     }
+    e.msg = msg;
+    e.msg_size = msg_size;
+    e.path = path;
+    e.line = 0;
+    e.opt = &o;
+    for (a = 0; a < 3; ++a)
+        n[a] = (size_t)dims[a];
+    st = nrrd_limits(&o, n, nvox, need, &e);
+    if (st != EC_OK)
+        return st;
 
     f = fopen(path, "rb");
     if (f == NULL) {
@@ -1335,7 +1488,7 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
         ec__io_msg(msg, msg_size, "%s: cannot seek", path);
         return EC_EIO;
     }
-    data = (unsigned char *)malloc(need);
+    data = (unsigned char *)ec__io_alloc(&o, need);
     if (data == NULL) {
         fclose(f);
         ec__io_msg(msg, msg_size, "out of memory (%lu bytes)",
@@ -1346,7 +1499,7 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
     if (got < need || fread(&extra, 1, 1, f) != 0) {
         int err = ferror(f);
         fclose(f);
-        free(data);
+        ec__io_free(&o, data);
         if (err) {
             ec__io_msg(msg, msg_size, "%s: read error", path);
             return EC_EIO;
@@ -1367,6 +1520,7 @@ ec_status ec_io_read_raw(const char *path, const int32_t dims[3],
     out->type = type;
     out->data = data;
     out->bytes = need;
+    out->allocator = o.allocator;
     return EC_OK;
 }
 
@@ -1390,6 +1544,11 @@ void ec_io_volume_free(ec_io_volume *v)
 {
     if (v == NULL)
         return;
-    free(v->data);
+    if (v->data != NULL) {
+        if (v->allocator.free != NULL)
+            v->allocator.free(v->allocator.user, v->data);
+        else
+            free(v->data);
+    }
     memset(v, 0, sizeof *v);
 }

@@ -5,9 +5,11 @@
  * line). '#' starts a comment that runs to the end of the line; blank
  * lines are ignored. Every parse error names the offending line.
  */
+#define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,6 +28,94 @@ void ec__io_msg(char *msg, size_t msg_size, const char *fmt, ...)
     vsnprintf(msg, msg_size, fmt, ap);
     va_end(ap);
 }
+/* ------------------------------------------------------ reader options */
+
+static void *io_libc_alloc(void *user, size_t size, size_t align)
+{
+    void *p = NULL;
+    (void)user;
+    if (align < sizeof(void *)) align = sizeof(void *);
+    if (posix_memalign(&p, align, size ? size : 1) != 0) return NULL;
+    return p;
+}
+
+static void io_libc_free(void *user, void *p)
+{
+    (void)user;
+    free(p);
+}
+
+void ec_io_read_options_init(ec_io_read_options *o)
+{
+    if (o == NULL)
+        return;
+    memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    o->max_dim = 16384;
+    o->max_voxels = (uint64_t)1 << 30;
+    o->max_bytes = (uint64_t)1 << 30;
+    o->max_ratio = 256;
+    o->max_records = 1 << 20;
+}
+
+ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,
+                         const char *who, char *msg, size_t msg_size)
+{
+    ec_io_read_options_init(o);
+    if (in != NULL) {
+        size_t n = in->struct_size;
+        if (n < sizeof(size_t) || n > sizeof *o) {
+            ec__io_msg(msg, msg_size, "%s: options struct_size %lu is not "
+                       "that of ec_io_read_options_init (%lu)",
+                       who, (unsigned long)n, (unsigned long)sizeof *o);
+            return EC_EINVAL;
+        }
+        memcpy(o, in, n);
+        o->struct_size = sizeof *o;
+    }
+    if ((o->allocator.alloc == NULL) != (o->allocator.free == NULL)) {
+        ec__io_msg(msg, msg_size, "%s: options allocator needs both alloc "
+                   "and free (or neither)", who);
+        return EC_EINVAL;
+    }
+    if (o->max_dim < 0 || o->max_records < 0) {
+        ec__io_msg(msg, msg_size, "%s: negative limit in the options", who);
+        return EC_EINVAL;
+    }
+    if (o->allocator.alloc == NULL) {
+        o->allocator.alloc = io_libc_alloc;
+        o->allocator.free = io_libc_free;
+        o->allocator.user = NULL;
+    }
+    return EC_OK;
+}
+
+void *ec__io_alloc(const ec_io_read_options *o, size_t size)
+{
+    return o->allocator.alloc(o->allocator.user, size ? size : 1, 64);
+}
+
+void ec__io_free(const ec_io_read_options *o, void *p)
+{
+    if (p != NULL)
+        o->allocator.free(o->allocator.user, p);
+}
+
+void *ec__io_realloc(const ec_io_read_options *o, void *p, size_t keep,
+                     size_t size)
+{
+    void *q = ec__io_alloc(o, size);
+    if (q == NULL)
+        return NULL;
+    if (p != NULL) {
+        memcpy(q, p, keep < size ? keep : size);
+        ec__io_free(o, p);
+    }
+    return q;
+}
+
+/* ------------------------------------------------------------- text */
+
 /* Longest accepted line (bytes, without the newline). */
 #define TEXT_LINE_MAX 4096
 /* Upper bound on the number of records, keeps size math trivially safe. */
@@ -106,11 +196,14 @@ static int text_parse_floats(const char *s, float *v, int k)
 /* Reads records of k floats a line. check_ascending: the first float of
  * each record must be strictly greater than the previous record's.
  * what: "transfer function" / "camera path" for messages. */
-static ec_status text_read_records(const char *path, int k,
+static ec_status text_read_records(const char *path,
+                                   const ec_io_read_options *opt, int k,
                                    int check_ascending, int32_t min_records,
                                    const char *what, float **out,
                                    int32_t *n_out, char *msg, size_t msg_size)
 {
+    ec_io_read_options o;
+    size_t max_records;
     FILE *f;
     char *line = NULL;
     float *data = NULL;
@@ -127,13 +220,19 @@ static ec_status text_read_records(const char *path, int k,
         ec__io_msg(msg, msg_size, "%s reader: NULL argument", what);
         return EC_EINVAL;
     }
+    st = ec__io_options(opt, &o, what, msg, msg_size);
+    if (st != EC_OK)
+        return st;
+    max_records = o.max_records > 0 && o.max_records < TEXT_RECORDS_MAX
+                      ? (size_t)o.max_records
+                      : (size_t)TEXT_RECORDS_MAX;
     f = fopen(path, "rb");
     if (f == NULL) {
         ec__io_msg(msg, msg_size, "cannot open %s file '%s': %s", what, path,
                  strerror(errno));
         return EC_EIO;
     }
-    line = (char *)malloc(TEXT_LINE_MAX + 1);
+    line = (char *)ec__io_alloc(&o, TEXT_LINE_MAX + 1);
     if (line == NULL) {
         fclose(f);
         ec__io_msg(msg, msg_size, "out of memory reading '%s'", path);
@@ -196,16 +295,22 @@ static ec_status text_read_records(const char *path, int k,
             st = EC_EFORMAT;
             break;
         }
+        if (count == max_records) {
+            ec__io_msg(msg, msg_size,
+                       "%s:%ld: more than %lu %s entries (the reader's "
+                       "max_records limit)",
+                       path, lineno, (unsigned long)max_records, what);
+            st = EC_EOVERFLOW;
+            break;
+        }
         if (count == cap) {
             size_t ncap = cap ? cap * 2 : 16;
             float *nd;
-            if (ncap > TEXT_RECORDS_MAX) {
-                ec__io_msg(msg, msg_size, "%s:%ld: more than %d records", path,
-                         lineno, TEXT_RECORDS_MAX);
-                st = EC_EOVERFLOW;
-                break;
-            }
-            nd = (float *)realloc(data, ncap * (size_t)k * sizeof(float));
+            if (ncap > max_records)
+                ncap = max_records;
+            nd = (float *)ec__io_realloc(&o, data,
+                                         cap * (size_t)k * sizeof(float),
+                                         ncap * (size_t)k * sizeof(float));
             if (nd == NULL) {
                 ec__io_msg(msg, msg_size, "out of memory reading '%s'", path);
                 st = EC_ENOMEM;
@@ -217,7 +322,7 @@ static ec_status text_read_records(const char *path, int k,
         memcpy(data + count * (size_t)k, v, (size_t)k * sizeof(float));
         count++;
     }
-    free(line);
+    ec__io_free(&o, line);
     fclose(f);
 
     if (st == EC_OK && count < (size_t)min_records) {
@@ -227,7 +332,7 @@ static ec_status text_read_records(const char *path, int k,
         st = EC_EFORMAT;
     }
     if (st != EC_OK) {
-        free(data);
+        ec__io_free(&o, data);
         return st;
     }
     *out = data;
@@ -235,21 +340,25 @@ static ec_status text_read_records(const char *path, int k,
     return EC_OK;
 }
 
-ec_status ec_io_read_tf(const char *path, float **nodes, int32_t *n,
-                        char *msg, size_t msg_size)
+ec_status ec_io_read_tf(const char *path, const ec_io_read_options *opt,
+                        float **nodes, int32_t *n, char *msg, size_t msg_size)
 {
-    return text_read_records(path, 5, 1, 2, "transfer function", nodes, n,
-                             msg, msg_size);
+    return text_read_records(path, opt, 5, 1, 2, "transfer function", nodes,
+                             n, msg, msg_size);
 }
 
-ec_status ec_io_read_path(const char *path, float **cams, int32_t *n,
-                          char *msg, size_t msg_size)
+ec_status ec_io_read_path(const char *path, const ec_io_read_options *opt,
+                          float **cams, int32_t *n, char *msg,
+                          size_t msg_size)
 {
-    return text_read_records(path, 9, 0, 1, "camera path", cams, n, msg,
+    return text_read_records(path, opt, 9, 0, 1, "camera path", cams, n, msg,
                              msg_size);
 }
 
-void ec_io_free(void *p)
+void ec_io_free(const ec_io_read_options *opt, void *p)
 {
-    free(p);
+    ec_io_read_options o;
+    if (p == NULL || ec__io_options(opt, &o, "ec_io_free", NULL, 0) != EC_OK)
+        return;
+    ec__io_free(&o, p);
 }

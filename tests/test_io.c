@@ -10,6 +10,7 @@
 #include "ec_io.h"
 
 #include <dirent.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 /* What the test itself can use to write inputs / read outputs back: the
@@ -125,7 +126,7 @@ static void expect_nrrd_fail(const char *path, ec_status want)
     memset(&v, 0x5a, sizeof v);
     memset(&zero, 0, sizeof zero);
     g_msg[0] = '\0';
-    st = ec_io_read_nrrd(path, &v, g_msg, sizeof g_msg);
+    st = ec_io_read_nrrd(path, NULL, &v, g_msg, sizeof g_msg);
     if (st != want)
         print_error("%s: status %d, expected %d (%s)\n", path, (int)st,
                     (int)want, g_msg);
@@ -202,7 +203,7 @@ static void test_nrrd_u8_spacings(void **state)
         data[i] = (unsigned char)(i * 7 + 1);
     tpath(p, sizeof p, "u8.nrrd");
     write_bytes(p, hdr, strlen(hdr), data, sizeof data);
-    assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
     assert_int_equal(v.dims[0], 3);
     assert_int_equal(v.dims[1], 4);
     assert_int_equal(v.dims[2], 5);
@@ -268,7 +269,7 @@ static void test_nrrd_be_short_flip(void **state)
                          1000 * k + 10 * j + i - 1500);
     tpath(p, sizeof p, "be16.nrrd");
     write_bytes(p, hdr, strlen(hdr), data, sizeof data);
-    assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
     assert_int_equal(v.type, EC_I16);
     assert_int_equal(v.dims[0], NX);
     assert_int_equal(v.dims[1], NY);
@@ -315,7 +316,7 @@ static void test_nrrd_float_flip_all(void **state)
                          float_bits((float)(100 * k + 10 * j + i) + 0.25f));
     tpath(p, sizeof p, "f32.nrrd");
     write_bytes(p, hdr, strlen(hdr), data, sizeof data);
-    assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
     assert_int_equal(v.type, EC_F32);
     assert_true(v.spacing[0] == 1.0f && v.spacing[1] == 2.0f &&
                 v.spacing[2] == 0.5f);
@@ -363,7 +364,7 @@ static void test_nrrd_detached(void **state)
     tpath(d, sizeof d, "det.raw");
     write_text(p, hdr);
     write_bytes(d, raw, sizeof raw, NULL, 0);
-    assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
     assert_int_equal(v.type, EC_U16);
     assert_true(v.spacing[0] == 1.5f && v.spacing[1] == 1.5f &&
                 v.spacing[2] == 2.0f);
@@ -402,7 +403,7 @@ static void test_nrrd_int32(void **state)
         put_be32(data + 4 * i, (uint32_t)(int32_t)(i * 9000 - 32768));
     tpath(p, sizeof p, "i32.nrrd");
     write_bytes(p, hdr, strlen(hdr), data, sizeof data);
-    assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
     assert_int_equal(v.type, EC_I16);
     assert_int_equal(v.bytes, 16);
     for (i = 0; i < 8; ++i) {
@@ -460,7 +461,7 @@ static void test_nrrd_gzip(void **state)
     }
     tpath(p, sizeof p, "gz.nrrd");
     write_gzip_nrrd(p, hdr, le, sizeof le);
-    assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
     assert_int_equal(v.type, EC_U16);
     assert_int_equal(v.bytes, sizeof le);
     assert_memory_equal(v.data, vals, sizeof vals);
@@ -480,7 +481,7 @@ static void test_nrrd_gzip(void **state)
                       "sizes: 40 30 20\nendian: little\nencoding: gz\n"
                       "byte skip: 5\ndata file: gzdet.raw.gz\n\n");
         write_bytes(d, comp, clen, NULL, 0);
-        assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+        assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
         assert_memory_equal(v.data, vals, sizeof vals);
         ec_io_volume_free(&v);
 
@@ -606,7 +607,10 @@ static void test_nrrd_errors(void **state)
          EC_EFORMAT}, /* data end in byte skip */
         {"NRRD0004\ntype: uchar\ndimension: 3\n"
          "sizes: 100000 100000 1000\nencoding: raw\n\nab",
-         EC_EFORMAT}, /* huge claim over a tiny file */
+         EC_EOVERFLOW}, /* huge claim: above the default limits */
+        {"NRRD0004\ntype: uchar\ndimension: 3\n"
+         "sizes: 16384 16384 2\nencoding: raw\n\nab",
+         EC_EFORMAT}, /* within the limits, over a tiny file */
         {"NRRD0004\ntype: uchar\ndimension: 3\nspace dimension: 2\n"
          "sizes: 2 2 2\nencoding: raw\n\n12345678",
          EC_EUNSUPPORTED},
@@ -631,7 +635,7 @@ static void test_nrrd_errors(void **state)
                   "encoding: raw\n\n");
     {
         ec_io_volume v;
-        ec_status st = ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg);
+        ec_status st = ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg);
         assert_true(st == EC_EOVERFLOW || st == EC_EFORMAT);
         assert_null(v.data);
     }
@@ -656,8 +660,8 @@ static void test_nrrd_errors(void **state)
     expect_nrrd_fail(p, EC_EIO);
     {
         ec_io_volume v;
-        assert_int_equal(ec_io_read_nrrd(NULL, &v, NULL, 0), EC_EINVAL);
-        assert_int_equal(ec_io_read_nrrd(p, NULL, g_msg, sizeof g_msg),
+        assert_int_equal(ec_io_read_nrrd(NULL, NULL, &v, NULL, 0), EC_EINVAL);
+        assert_int_equal(ec_io_read_nrrd(p, NULL, NULL, g_msg, sizeof g_msg),
                          EC_EINVAL);
     }
 
@@ -669,7 +673,7 @@ static void test_nrrd_errors(void **state)
         unsigned char tail[12] = {9, 9, 9, 9, 1, 2, 3, 4, 5, 6, 7, 8};
         ec_io_volume v;
         write_bytes(p, hdr, strlen(hdr), tail, sizeof tail);
-        assert_int_equal(ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg), EC_OK);
+        assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
         assert_memory_equal(v.data, tail + 4, 8);
         ec_io_volume_free(&v);
     }
@@ -701,7 +705,7 @@ static void test_nrrd_fuzz(void **state)
         ec_io_volume v;
         ec_status st;
         write_bytes(p, base, cut, NULL, 0);
-        st = ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg);
+        st = ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg);
         if (st == EC_OK) {
             assert_int_equal(cut, len);
             ec_io_volume_free(&v);
@@ -730,7 +734,7 @@ static void test_nrrd_fuzz(void **state)
             }
         }
         write_bytes(p, m, len, NULL, 0);
-        st = ec_io_read_nrrd(p, &v, g_msg, sizeof g_msg);
+        st = ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg);
         if (st == EC_OK) {
             size_t nvox = (size_t)v.dims[0] * (size_t)v.dims[1] *
                           (size_t)v.dims[2];
@@ -763,7 +767,7 @@ static void test_raw(void **state)
         put_le16(data + 2 * i, i * 1000 - 12000);
     tpath(p, sizeof p, "vol.raw");
     write_bytes(p, data, sizeof data, NULL, 0);
-    assert_int_equal(ec_io_read_raw(p, dims, EC_I16, sp, &v, g_msg,
+    assert_int_equal(ec_io_read_raw(p, NULL, dims, EC_I16, sp, &v, g_msg,
                                     sizeof g_msg),
                      EC_OK);
     assert_int_equal(v.type, EC_I16);
@@ -783,19 +787,19 @@ static void test_raw(void **state)
 
     /* Shorter and longer files. */
     write_bytes(p, data, sizeof data - 1, NULL, 0);
-    assert_int_equal(ec_io_read_raw(p, dims, EC_I16, sp, &v, g_msg,
+    assert_int_equal(ec_io_read_raw(p, NULL, dims, EC_I16, sp, &v, g_msg,
                                     sizeof g_msg),
                      EC_EFORMAT);
     assert_null(v.data);
     write_bytes(p, data, sizeof data, "x", 1);
-    assert_int_equal(ec_io_read_raw(p, dims, EC_I16, sp, &v, g_msg,
+    assert_int_equal(ec_io_read_raw(p, NULL, dims, EC_I16, sp, &v, g_msg,
                                     sizeof g_msg),
                      EC_EFORMAT);
     /* Same bytes as u8 of 48 voxels. */
     {
         const int32_t d8[3] = {4, 3, 4};
         write_bytes(p, data, sizeof data, NULL, 0);
-        assert_int_equal(ec_io_read_raw(p, d8, EC_U8, sp, &v, g_msg,
+        assert_int_equal(ec_io_read_raw(p, NULL, d8, EC_U8, sp, &v, g_msg,
                                         sizeof g_msg),
                          EC_OK);
         assert_memory_equal(v.data, data, sizeof data);
@@ -803,15 +807,15 @@ static void test_raw(void **state)
     }
     {
         const int32_t bad[3] = {2, 1, 4};
-        assert_int_equal(ec_io_read_raw(p, bad, EC_I16, sp, &v, g_msg,
+        assert_int_equal(ec_io_read_raw(p, NULL, bad, EC_I16, sp, &v, g_msg,
                                         sizeof g_msg),
                          EC_EINVAL);
-        assert_int_equal(ec_io_read_raw(p, dims, 99, sp, &v, g_msg,
+        assert_int_equal(ec_io_read_raw(p, NULL, dims, 99, sp, &v, g_msg,
                                         sizeof g_msg),
                          EC_EINVAL);
     }
     tpath(p, sizeof p, "missing.raw");
-    assert_int_equal(ec_io_read_raw(p, dims, EC_I16, sp, &v, g_msg,
+    assert_int_equal(ec_io_read_raw(p, NULL, dims, EC_I16, sp, &v, g_msg,
                                     sizeof g_msg),
                      EC_EIO);
 }
@@ -1125,7 +1129,7 @@ static void test_tf(void **state)
                   "  100\t1 0.5 0.25 0.1   # soft tissue\r\n"
                   "#\n"
                   "3000 1 1 1 1e0\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_OK);
     assert_int_equal(n, 3);
     assert_non_null(nodes);
@@ -1133,49 +1137,49 @@ static void test_tf(void **state)
     assert_true(nodes[5] == 100.0f && nodes[6] == 1.0f &&
                 nodes[7] == 0.5f && nodes[8] == 0.25f && nodes[9] == 0.1f);
     assert_true(nodes[10] == 3000.0f && nodes[14] == 1.0f);
-    ec_io_free(nodes);
-    ec_io_free(NULL);
+    ec_io_free(NULL, nodes);
+    ec_io_free(NULL, NULL);
 
     /* Unsorted: the message names line 4. */
     write_text(p, "# c\n0 0 0 0 0\n10 1 1 1 1\n5 1 1 1 1\n");
     g_msg[0] = '\0';
     nodes = (float *)1;
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     assert_null(nodes);
     assert_int_equal(n, 0);
     assert_non_null(strstr(g_msg, ":4:"));
     /* Equal values. */
     write_text(p, "0 0 0 0 0\n0 1 1 1 1\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     assert_non_null(strstr(g_msg, ":2:"));
     /* Too few nodes. */
     write_text(p, "# only one\n0 0 0 0 0\n\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     write_text(p, "");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     /* Wrong number of fields, garbage, non-finite. */
     write_text(p, "0 0 0 0 0\n1 1 1 1\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     assert_non_null(strstr(g_msg, ":2:"));
     write_text(p, "0 0 0 0 0\n1 1 1 1 1 1\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     write_text(p, "0 0 0 0 0\n1 1 1x 1 1\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     write_text(p, "0 0 0 0 0\n1 1 nan 1 1\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     write_text(p, "0 0 0 0 0\ninf 1 1 1 1\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     write_text(p, "0 0 0 0 0\n1e39 1 1 1 1\n");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     /* Many nodes (buffer growth). */
     {
@@ -1185,18 +1189,18 @@ static void test_tf(void **state)
         for (i = 0; i < 1000; ++i)
             fprintf(f, "%d 0.5 0.5 0.5 0.01\n", i);
         fclose(f);
-        assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+        assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                          EC_OK);
         assert_int_equal(n, 1000);
         assert_true(nodes[5 * 999] == 999.0f);
-        ec_io_free(nodes);
+        ec_io_free(NULL, nodes);
     }
     tpath(p, sizeof p, "missing-tf.txt");
-    assert_int_equal(ec_io_read_tf(p, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(p, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EIO);
-    assert_int_equal(ec_io_read_tf(NULL, &nodes, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_tf(NULL, NULL, &nodes, &n, g_msg, sizeof g_msg),
                      EC_EINVAL);
-    assert_int_equal(ec_io_read_tf(p, NULL, &n, NULL, 0), EC_EINVAL);
+    assert_int_equal(ec_io_read_tf(p, NULL, NULL, &n, NULL, 0), EC_EINVAL);
 }
 
 static void test_path(void **state)
@@ -1210,27 +1214,27 @@ static void test_path(void **state)
                   "1 2 3  0 0 1  0 1 0\n"
                   "\n"
                   "4.5 -2 3e1 1 0 0 0 0 1 # second\n");
-    assert_int_equal(ec_io_read_path(p, &cams, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_path(p, NULL, &cams, &n, g_msg, sizeof g_msg),
                      EC_OK);
     assert_int_equal(n, 2);
     assert_true(cams[0] == 1.0f && cams[2] == 3.0f && cams[5] == 1.0f &&
                 cams[7] == 1.0f);
     assert_true(cams[9] == 4.5f && cams[10] == -2.0f && cams[11] == 30.0f &&
                 cams[17] == 1.0f);
-    ec_io_free(cams);
+    ec_io_free(NULL, cams);
 
     /* One camera is enough; zero is not. */
     write_text(p, "0 0 0 0 0 1 0 1 0\n");
-    assert_int_equal(ec_io_read_path(p, &cams, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_path(p, NULL, &cams, &n, g_msg, sizeof g_msg),
                      EC_OK);
     assert_int_equal(n, 1);
-    ec_io_free(cams);
+    ec_io_free(NULL, cams);
     write_text(p, "# nothing\n\n");
-    assert_int_equal(ec_io_read_path(p, &cams, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_path(p, NULL, &cams, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     assert_null(cams);
     write_text(p, "0 0 0 0 0 1 0 1 0\n0 0 0 0 0 1 0 1\n");
-    assert_int_equal(ec_io_read_path(p, &cams, &n, g_msg, sizeof g_msg),
+    assert_int_equal(ec_io_read_path(p, NULL, &cams, &n, g_msg, sizeof g_msg),
                      EC_EFORMAT);
     assert_non_null(strstr(g_msg, ":2:"));
     /* A line longer than the limit. */
@@ -1243,9 +1247,335 @@ static void test_path(void **state)
             fputc(' ', f);
         fputs("\n", f);
         fclose(f);
-        assert_int_equal(ec_io_read_path(p, &cams, &n, g_msg, sizeof g_msg),
+        assert_int_equal(ec_io_read_path(p, NULL, &cams, &n, g_msg, sizeof g_msg),
                          EC_EFORMAT);
     }
+}
+
+
+/* ------------------------------------------------ reader options, limits */
+
+/* Counting allocator: live bytes, peak bytes, calls. Each block carries
+ * its size in a 64-byte prefix. */
+typedef struct count_alloc {
+    size_t live, peak;
+    long allocs, frees;
+} count_alloc;
+
+static void *count_alloc_fn(void *user, size_t size, size_t align)
+{
+    count_alloc *c = (count_alloc *)user;
+    unsigned char *p;
+    assert_true(align <= 64);
+    p = (unsigned char *)malloc(size + 64);
+    if (p == NULL)
+        return NULL;
+    memcpy(p, &size, sizeof size);
+    c->live += size;
+    if (c->live > c->peak)
+        c->peak = c->live;
+    c->allocs++;
+    return p + 64;
+}
+
+static void count_free_fn(void *user, void *ptr)
+{
+    count_alloc *c = (count_alloc *)user;
+    size_t size;
+    unsigned char *p;
+    if (ptr == NULL)
+        return;
+    p = (unsigned char *)ptr - 64;
+    memcpy(&size, p, sizeof size);
+    c->live -= size;
+    c->frees++;
+    free(p);
+}
+
+static void counted_options(ec_io_read_options *o, count_alloc *c)
+{
+    memset(c, 0, sizeof *c);
+    ec_io_read_options_init(o);
+    o->allocator.alloc = count_alloc_fn;
+    o->allocator.free = count_free_fn;
+    o->allocator.user = c;
+}
+
+static ec_status read_counted(const char *path, ec_io_read_options *o,
+                              ec_io_volume *v)
+{
+    g_msg[0] = '\0';
+    return ec_io_read_nrrd(path, o, v, g_msg, sizeof g_msg);
+}
+
+static void test_reader_options(void **state)
+{
+    char p[1024];
+    ec_io_read_options o;
+    count_alloc c;
+    ec_io_volume v;
+    unsigned char vox[4 * 3 * 2];
+    float *nodes = NULL;
+    int32_t n = 0;
+    int i;
+    (void)state;
+
+    /* Defaults as documented. */
+    ec_io_read_options_init(&o);
+    assert_int_equal(o.struct_size, sizeof o);
+    assert_int_equal(o.max_dim, 16384);
+    assert_true(o.max_voxels == ((uint64_t)1 << 30));
+    assert_true(o.max_bytes == ((uint64_t)1 << 30));
+    assert_int_equal(o.max_ratio, 256);
+    assert_int_equal(o.max_records, 1 << 20);
+    assert_int_equal(o.flags, 0);
+
+    for (i = 0; i < (int)sizeof vox; ++i)
+        vox[i] = (unsigned char)(i * 7);
+    tpath(p, sizeof p, "opt.nrrd");
+    {
+        const char *h = "NRRD0004\ntype: uchar\ndimension: 3\n"
+                        "sizes: 4 3 2\nencoding: raw\n\n";
+        write_bytes(p, h, strlen(h), vox, sizeof vox);
+    }
+
+    /* Every allocation goes through the options' allocator, the volume is
+     * freed with it, and nothing is left behind. */
+    counted_options(&o, &c);
+    assert_int_equal(read_counted(p, &o, &v), EC_OK);
+    assert_memory_equal(v.data, vox, sizeof vox);
+    assert_true(c.allocs >= 2); /* the line buffer and the data */
+    assert_true(c.live == sizeof vox);
+    ec_io_volume_free(&v);
+    assert_true(c.live == 0);
+    assert_int_equal(c.allocs, c.frees);
+
+    /* Each volume limit, exactly at and just below the file's size. */
+    counted_options(&o, &c);
+    o.max_dim = 4;
+    assert_int_equal(read_counted(p, &o, &v), EC_OK);
+    ec_io_volume_free(&v);
+    o.max_dim = 3;
+    assert_int_equal(read_counted(p, &o, &v), EC_EOVERFLOW);
+    assert_non_null(strstr(g_msg, "max_dim"));
+    ec_io_read_options_init(&o);
+    o.max_voxels = 24;
+    assert_int_equal(read_counted(p, &o, &v), EC_OK);
+    ec_io_volume_free(&v);
+    o.max_voxels = 23;
+    assert_int_equal(read_counted(p, &o, &v), EC_EOVERFLOW);
+    assert_non_null(strstr(g_msg, "max_voxels"));
+    ec_io_read_options_init(&o);
+    o.max_bytes = 24;
+    assert_int_equal(read_counted(p, &o, &v), EC_OK);
+    ec_io_volume_free(&v);
+    o.max_bytes = 23;
+    assert_int_equal(read_counted(p, &o, &v), EC_EOVERFLOW);
+    assert_non_null(strstr(g_msg, "max_bytes"));
+    /* 0: no limit of that kind. */
+    o.max_bytes = 0;
+    o.max_dim = 0;
+    o.max_voxels = 0;
+    assert_int_equal(read_counted(p, &o, &v), EC_OK);
+    ec_io_volume_free(&v);
+
+    /* The raw reader applies the same limits before reading. */
+    {
+        const int32_t dims[3] = {4, 3, 2};
+        tpath(p, sizeof p, "opt.raw");
+        write_bytes(p, vox, sizeof vox, NULL, 0);
+        ec_io_read_options_init(&o);
+        o.max_voxels = 23;
+        assert_int_equal(ec_io_read_raw(p, &o, dims, EC_U8, NULL, &v, g_msg,
+                                        sizeof g_msg),
+                         EC_EOVERFLOW);
+        o.max_voxels = 24;
+        assert_int_equal(ec_io_read_raw(p, &o, dims, EC_U8, NULL, &v, g_msg,
+                                        sizeof g_msg),
+                         EC_OK);
+        ec_io_volume_free(&v);
+    }
+
+    /* A header claiming 4096^3 over a tiny file: refused from the header,
+     * before any allocation of its size (the peak stays at the line
+     * buffer's). */
+    tpath(p, sizeof p, "opt_huge.nrrd");
+    write_text(p, "NRRD0004\ntype: uchar\ndimension: 3\n"
+                  "sizes: 4096 4096 4096\nencoding: raw\n\nxx");
+    counted_options(&o, &c);
+    assert_int_equal(read_counted(p, &o, &v), EC_EOVERFLOW);
+    assert_true(c.peak < ((size_t)1 << 20));
+    assert_int_equal(c.allocs, c.frees);
+
+    /* Text readers: max_records and the allocator. */
+    tpath(p, sizeof p, "opt.tf");
+    write_text(p, "0 0 0 0 0\n1 1 1 1 1\n2 1 1 1 1\n");
+    counted_options(&o, &c);
+    o.max_records = 3;
+    assert_int_equal(ec_io_read_tf(p, &o, &nodes, &n, g_msg, sizeof g_msg),
+                     EC_OK);
+    assert_int_equal(n, 3);
+    ec_io_free(&o, nodes);
+    assert_true(c.live == 0);
+    assert_int_equal(c.allocs, c.frees);
+    o.max_records = 2;
+    assert_int_equal(ec_io_read_tf(p, &o, &nodes, &n, g_msg, sizeof g_msg),
+                     EC_EOVERFLOW);
+    assert_non_null(strstr(g_msg, "max_records"));
+    assert_null(nodes);
+    tpath(p, sizeof p, "opt.path");
+    write_text(p, "0 0 0 0 0 1 0 1 0\n0 0 1 0 0 1 0 1 0\n");
+    o.max_records = 1;
+    assert_int_equal(ec_io_read_path(p, &o, &nodes, &n, g_msg, sizeof g_msg),
+                     EC_EOVERFLOW);
+    assert_int_equal(c.allocs, c.frees);
+
+    /* Unusable options. */
+    ec_io_read_options_init(&o);
+    o.struct_size = 2;
+    assert_int_equal(read_counted(p, &o, &v), EC_EINVAL);
+    ec_io_read_options_init(&o);
+    o.allocator.alloc = count_alloc_fn; /* free missing */
+    assert_int_equal(read_counted(p, &o, &v), EC_EINVAL);
+    ec_io_read_options_init(&o);
+    o.max_dim = -1;
+    assert_int_equal(read_counted(p, &o, &v), EC_EINVAL);
+    assert_true(g_msg[0] != '\0');
+}
+
+#if T_ZLIB
+/* A gzip bomb: 64 MiB of zeros (about 64 KiB compressed) under a header
+ * that claims them, within max_bytes. */
+static void write_bomb(const char *path, size_t pad)
+{
+    const size_t n = (size_t)64 << 20;
+    unsigned char *zeros = (unsigned char *)calloc(1, n);
+    uLongf clen = compressBound((uLong)n);
+    unsigned char *comp = (unsigned char *)malloc(clen);
+    unsigned char *junk = (unsigned char *)malloc(pad ? pad : 1);
+    const char *hdr = "NRRD0004\ntype: uchar\ndimension: 3\n"
+                      "sizes: 256 256 1024\nencoding: gzip\n\n";
+    FILE *f;
+    assert_non_null(zeros);
+    assert_non_null(comp);
+    assert_non_null(junk);
+    assert_int_equal(compress2(comp, &clen, zeros, (uLong)n, 9), Z_OK);
+    memset(junk, 0x55, pad ? pad : 1);
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(hdr, 1, strlen(hdr), f), strlen(hdr));
+    assert_int_equal(fwrite(comp, 1, clen, f), clen);
+    if (pad)
+        assert_int_equal(fwrite(junk, 1, pad, f), pad);
+    assert_int_equal(fclose(f), 0);
+    free(zeros);
+    free(comp);
+    free(junk);
+}
+
+static void test_gzip_bomb(void **state)
+{
+    char p[1024];
+    ec_io_read_options o;
+    count_alloc c;
+    ec_io_volume v;
+    (void)state;
+
+    /* Refused from the file's size, before inflating anything. */
+    tpath(p, sizeof p, "bomb.nrrd");
+    write_bomb(p, 0);
+    counted_options(&o, &c);
+    assert_int_equal(read_counted(p, &o, &v), EC_EOVERFLOW);
+    assert_non_null(strstr(g_msg, "max_ratio"));
+    assert_true(c.peak < ((size_t)1 << 20));
+    assert_int_equal(c.allocs, c.frees);
+
+    /* Padding after the stream hides the ratio from the file's size: the
+     * check while inflating stops it, with a few MiB at most. */
+    tpath(p, sizeof p, "bomb_pad.nrrd");
+    write_bomb(p, (size_t)1 << 20);
+    counted_options(&o, &c);
+    assert_int_equal(read_counted(p, &o, &v), EC_EOVERFLOW);
+    assert_non_null(strstr(g_msg, "max_ratio"));
+    assert_true(c.peak < ((size_t)8 << 20));
+    assert_int_equal(c.allocs, c.frees);
+
+    /* Without a ratio limit the same file is a valid volume. */
+    counted_options(&o, &c);
+    o.max_ratio = 0;
+    assert_int_equal(read_counted(p, &o, &v), EC_OK);
+    assert_true(v.bytes == ((size_t)64 << 20));
+    ec_io_volume_free(&v);
+    assert_true(c.live == 0);
+    unlink(p);
+    tpath(p, sizeof p, "bomb.nrrd");
+    unlink(p);
+}
+#endif
+
+/* Detached data files: by default only in the header's directory or below
+ * it. */
+static void test_nrrd_data_file_rule(void **state)
+{
+    char p[1024], d[1024], sub[1024];
+    const unsigned char vox[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    ec_io_read_options o;
+    ec_io_volume v;
+    char hdr[2048];
+    const char *base = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\n"
+                       "encoding: raw\ndata file: ";
+    (void)state;
+    tpath(sub, sizeof sub, "sub");
+    assert_int_equal(mkdir(sub, 0700), 0);
+    tpath(d, sizeof d, "sub/in.raw");
+    write_bytes(d, vox, sizeof vox, NULL, 0);
+    tpath(p, sizeof p, "top.raw");
+    write_bytes(p, vox, sizeof vox, NULL, 0);
+
+    /* Below the header's directory: accepted. */
+    tpath(p, sizeof p, "rule.nhdr");
+    snprintf(hdr, sizeof hdr, "%ssub/in.raw\n", base);
+    write_text(p, hdr);
+    assert_int_equal(ec_io_read_nrrd(p, NULL, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_memory_equal(v.data, vox, sizeof vox);
+    ec_io_volume_free(&v);
+    /* A name with ".." in it but not as a component is a plain name. */
+    snprintf(hdr, sizeof hdr, "%s..top.raw\n", base);
+    write_text(p, hdr);
+    expect_nrrd_fail(p, EC_EIO); /* allowed, but no such file */
+
+    /* Out of it: refused, whether the file exists or not. */
+    snprintf(hdr, sizeof hdr, "%s../%s/top.raw\n", base,
+             strrchr(g_dir, '/') + 1);
+    write_text(p, hdr);
+    expect_nrrd_fail(p, EC_EINVAL);
+    assert_non_null(strstr(g_msg, "outside"));
+    snprintf(hdr, sizeof hdr, "%ssub/../../etc/passwd\n", base);
+    write_text(p, hdr);
+    expect_nrrd_fail(p, EC_EINVAL);
+    snprintf(hdr, sizeof hdr, "%s%s/top.raw\n", base, g_dir);
+    write_text(p, hdr);
+    expect_nrrd_fail(p, EC_EINVAL);
+    snprintf(hdr, sizeof hdr, "%s/etc/passwd\n", base);
+    write_text(p, hdr);
+    expect_nrrd_fail(p, EC_EINVAL);
+
+    /* The option allows them. */
+    ec_io_read_options_init(&o);
+    o.flags = EC_IO_READ_ANY_DATA_FILE;
+    snprintf(hdr, sizeof hdr, "%s%s/top.raw\n", base, g_dir);
+    write_text(p, hdr);
+    assert_int_equal(ec_io_read_nrrd(p, &o, &v, g_msg, sizeof g_msg), EC_OK);
+    assert_memory_equal(v.data, vox, sizeof vox);
+    ec_io_volume_free(&v);
+    snprintf(hdr, sizeof hdr, "%s../%s/sub/in.raw\n", base,
+             strrchr(g_dir, '/') + 1);
+    write_text(p, hdr);
+    assert_int_equal(ec_io_read_nrrd(p, &o, &v, g_msg, sizeof g_msg), EC_OK);
+    ec_io_volume_free(&v);
+
+    unlink(d);
+    rmdir(sub);
 }
 
 int main(void)
@@ -1265,6 +1595,11 @@ int main(void)
         cmocka_unit_test(test_exr),
         cmocka_unit_test(test_tf),
         cmocka_unit_test(test_path),
+        cmocka_unit_test(test_reader_options),
+        cmocka_unit_test(test_nrrd_data_file_rule),
+#if T_ZLIB
+        cmocka_unit_test(test_gzip_bomb),
+#endif
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

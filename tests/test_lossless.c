@@ -1489,7 +1489,7 @@ static void test_real_ct(void **state)
     }
     memset(&iov, 0, sizeof iov);
     msg[0] = 0;
-    rc = ec_io_read_nrrd(path, &iov, msg, sizeof msg);
+    rc = ec_io_read_nrrd(path, NULL, &iov, msg, sizeof msg);
     if (rc == EC_EUNSUPPORTED) {
         print_message("test_real_ct: ec_io_read_nrrd: unsupported (%s), skipped\n", msg);
         free(ref_rgba);
