@@ -59,10 +59,13 @@ def main(path):
     lib.ec_render_output.argtypes = [vp, C.c_uint32]
     for name in ("ec_volume_desc_init", "ec_render_desc_init", "ec_settings_init"):
         getattr(lib, name).restype = None
-    for name in ("ec_ctx_destroy", "ec_volume_destroy", "ec_pyramid_destroy",
-                 "ec_tf_destroy", "ec_render_destroy"):
+    for name in ("ec_ctx_destroy", "ec_tf_destroy"):
         getattr(lib, name).argtypes = [vp]
         getattr(lib, name).restype = None
+    # these refuse (EC_EBADSTATE) to destroy an object still in use
+    for name in ("ec_volume_destroy", "ec_pyramid_destroy", "ec_render_destroy"):
+        getattr(lib, name).argtypes = [vp]
+        getattr(lib, name).restype = C.c_int32
 
     def check(st, what):
         if st != EC_OK:
@@ -113,7 +116,8 @@ def main(path):
     for name, h in (("ec_render_destroy", ren), ("ec_tf_destroy", tf),
                     ("ec_pyramid_destroy", pyr), ("ec_volume_destroy", vol),
                     ("ec_ctx_destroy", ctx)):
-        getattr(lib, name)(h)
+        if getattr(lib, name)(h) not in (None, EC_OK):
+            raise SystemExit("%s refused" % name)
     if code == EC_OK:
         raise SystemExit("a zero forward vector was accepted")
     if images[0] != images[1]:

@@ -17,15 +17,22 @@
  *               per-image buffer and its worker threads, so a frame
  *               allocates nothing.
  * Children must be destroyed before their parents (render before pyramid
- * before volume before ctx). Every *_destroy(NULL) is a no-op.
+ * before volume before ctx). A volume still used by a pyramid, or a
+ * pyramid still used by a renderer, is not destroyed: its destroy call
+ * returns EC_EBADSTATE and leaves it intact. Every *_destroy(NULL) is a
+ * no-op returning EC_OK.
  *
  * Thread safety
  *   A ctx is configured from one thread: calls that take a non-const ctx
  *   must not run concurrently on the same ctx. Volumes, pyramids and TFs are
  *   immutable after creation and may be read by many renderers at once.
  *   Separate renderers may run concurrently on separate threads; one renderer
- *   is not re-entrant (one ec_render_run at a time, and no ec_render_* call
- *   on it from inside its own level callback except the const getters).
+ *   runs one call at a time. ec_render_run, ec_render_set_tf and
+ *   ec_render_destroy made while another of these runs on the same renderer
+ *   (from another thread, or from inside its own level callback) return
+ *   EC_EBADSTATE at once and change nothing; the const getters
+ *   (ec_render_output, ec_render_last_error) may be called from the
+ *   callback. Detection is atomic with GCC and Clang.
  *
  * Errors
  *   Every fallible function returns ec_status (EC_OK = 0). Setup calls store
@@ -75,8 +82,9 @@ enum {
     EC_EINVAL = 1,        /* invalid argument (NULL, range, degenerate) */
     EC_ENOMEM = 2,        /* an allocation failed */
     EC_EOVERFLOW = 3,     /* a size computation overflowed or hit a limit */
-    EC_EBADSTATE = 4,     /* object unusable after an earlier failure, or
-                             a call made in the wrong order */
+    EC_EBADSTATE = 4,     /* the object is in use: a renderer running a
+                             call, or a volume / pyramid that another
+                             object still uses */
     EC_ECANCELLED = 5,    /* the level callback asked to stop */
     EC_ENONFINITE = 6,    /* NaN or infinity where a finite number is needed */
     EC_EUNSUPPORTED = 7,  /* feature not built in (e.g. no PNG/EXR writer) */
@@ -116,6 +124,12 @@ typedef struct ec_ctx_desc {
     void *error_user;
     uint64_t max_volume_bytes; /* 0: no limit beyond SIZE_MAX */
     int32_t max_dim;           /* largest nx/ny/nz accepted; 0: 32768 */
+    uint64_t max_render_bytes; /* most memory one renderer may hold (its
+                                  image buffers, classification, distance
+                                  map and TF tables); an ec_render_create
+                                  or ec_render_set_tf that would pass it
+                                  fails with EC_EOVERFLOW before the
+                                  allocation; 0: no limit */
 } ec_ctx_desc;
 
 /* Fills *desc with defaults (libc allocator, no hook, no limits). */
@@ -173,7 +187,8 @@ EC_API void ec_volume_desc_init(ec_volume_desc *desc);
  * |v| > EC_F32_MAX_ABS give EC_ENONFINITE / EC_EINVAL. Allocates the copy. */
 EC_API ec_status ec_volume_create(ec_ctx *ctx, const ec_volume_desc *desc,
                                   ec_volume **out);
-EC_API void ec_volume_destroy(ec_volume *vol);
+/* EC_EBADSTATE (nothing destroyed) while a pyramid is built on it. */
+EC_API ec_status ec_volume_destroy(ec_volume *vol);
 
 /* ------------------------------------------------------------ pyramid */
 
@@ -190,7 +205,8 @@ typedef struct ec_pyramid ec_pyramid;
  * volume. The volume must outlive the pyramid. leaf_size 0 means 4. */
 EC_API ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol,
                                   int32_t leaf_size, ec_pyramid **out);
-EC_API void ec_pyramid_destroy(ec_pyramid *pyr);
+/* EC_EBADSTATE (nothing destroyed) while a renderer is created on it. */
+EC_API ec_status ec_pyramid_destroy(ec_pyramid *pyr);
 
 /* -------------------------------------------------- transfer function */
 
@@ -199,8 +215,8 @@ typedef struct ec_tf ec_tf;
 /* Table of m >= 2 RGBA entries (rgba[4*i+c], premultiplied is not assumed:
  * colour and opacity as in SPEC section 2) over [lo, hi], lo < hi. Opacity
  * is per reference length l_ref (mm); l_ref <= 0 means the volume's smallest
- * spacing. Colour must be finite and >= 0, opacity in [0, 1]. The table is
- * copied. */
+ * spacing. Colour must be finite and >= 0, opacity in [0, 1]. lo and hi
+ * are each 0 or a normal float, |x| >= FLT_MIN (EC_EINVAL otherwise). The table is copied. */
 EC_API ec_status ec_tf_create(ec_ctx *ctx, const float *rgba, int32_t m,
                               float lo, float hi, float l_ref, ec_tf **out);
 
@@ -453,7 +469,9 @@ typedef int32_t (*ec_level_fn)(void *user, const ec_level_info *info);
 EC_API ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                                   const ec_render_desc *desc,
                                   ec_render **out);
-EC_API void ec_render_destroy(ec_render *r);
+/* EC_EBADSTATE (nothing destroyed) when called while a call runs on r,
+ * e.g. from its own level callback. */
+EC_API ec_status ec_render_destroy(ec_render *r);
 
 /* Sets the transfer function (copied: tf may be destroyed afterwards).
  * Allocates the table copy; the block and cell classification is redone
@@ -467,7 +485,9 @@ EC_API ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf);
 
 /* Renders one frame. settings may be NULL (defaults), fn may be NULL,
  * stats may be NULL. Allocates nothing. Returns EC_ECANCELLED if fn asked
- * to stop; the buffers then hold the levels done so far. */
+ * to stop; the buffers then hold the levels done so far. EC_EBADSTATE if
+ * another call runs on r (a second thread, or fn itself): that call's
+ * last error message is left alone, only the ctx's error hook hears. */
 EC_API ec_status ec_render_run(ec_render *r, const ec_camera *cam,
                                const ec_settings *settings, ec_level_fn fn,
                                void *user, ec_frame_stats *stats);

@@ -153,6 +153,7 @@ ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out)
     ctx->error_fn = d.error_fn;
     ctx->error_user = d.error_user;
     ctx->max_volume_bytes = d.max_volume_bytes;
+    ctx->max_render_bytes = d.max_render_bytes;
     ctx->max_dim = d.max_dim ? d.max_dim : 32768;
     *out = ctx;
     return EC_OK;

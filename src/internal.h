@@ -21,6 +21,42 @@
 #define EC_HAVE_SIMD 0
 #endif
 
+/* ------------------------------------------------------------ atomics */
+
+/* The in-use flag of a renderer and the user counts of volumes and
+ * pyramids are touched from the threads that call the API. With GCC and
+ * Clang they are atomic; another C99 compiler gets plain loads and stores
+ * (misuse across threads is then not detected, misuse from a callback
+ * still is). */
+#if defined(__GNUC__) || defined(__clang__)
+static inline int ec__flag_try(int32_t *f)
+{
+    return __atomic_exchange_n(f, 1, __ATOMIC_ACQUIRE) == 0;
+}
+static inline void ec__flag_clear(int32_t *f)
+{
+    __atomic_store_n(f, 0, __ATOMIC_RELEASE);
+}
+static inline void ec__count_add(int32_t *c, int32_t d)
+{
+    (void)__atomic_add_fetch(c, d, __ATOMIC_ACQ_REL);
+}
+static inline int32_t ec__count_get(const int32_t *c)
+{
+    return __atomic_load_n(c, __ATOMIC_ACQUIRE);
+}
+#else
+static inline int ec__flag_try(int32_t *f)
+{
+    if (*f) return 0;
+    *f = 1;
+    return 1;
+}
+static inline void ec__flag_clear(int32_t *f) { *f = 0; }
+static inline void ec__count_add(int32_t *c, int32_t d) { *c += d; }
+static inline int32_t ec__count_get(const int32_t *c) { return *c; }
+#endif
+
 /* ---------------------------------------------------------------- ctx */
 
 struct ec_ctx {
@@ -28,6 +64,7 @@ struct ec_ctx {
     ec_error_fn error_fn;
     void *error_user;
     uint64_t max_volume_bytes;
+    uint64_t max_render_bytes;
     int32_t max_dim;
     char msg[EC_MSG_SIZE];
 };
@@ -60,6 +97,7 @@ struct ec_volume {
     size_t row, slice;       /* byte strides */
     void *owned;             /* copy, or NULL when borrowed */
     float vmin, vmax;        /* value range of all voxels */
+    int32_t users;           /* pyramids built on it (atomic) */
 };
 
 #if defined(__GNUC__)
@@ -169,7 +207,10 @@ float ec__trilinear(const ec_volume *v, const float u[3]);
 
 /* ------------------------------------------------------------ pyramid */
 
-#define EC_PYR_MAX_LEVELS 24
+/* Levels of the largest pyramid: an axis of INT32_MAX voxels with leaf 2
+ * has 2^30 leaf blocks, 31 levels; the classification's AND pyramid over
+ * the padded block grid (2^30 + 2 blocks) takes one more. */
+#define EC_PYR_MAX_LEVELS 34
 
 struct ec_pyramid {
     ec_ctx *ctx;
@@ -181,6 +222,7 @@ struct ec_pyramid {
     size_t off[EC_PYR_MAX_LEVELS];    /* first block of each level */
     size_t n_blocks;              /* all levels */
     float *mm;                    /* min, max per block (2 floats) */
+    int32_t users;                /* renderers created on it (atomic) */
 };
 
 /* ----------------------------------------------------------------- tf */

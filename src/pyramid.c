@@ -87,6 +87,13 @@ ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol, int32_t leaf,
         p->off[l] = total;
         total += nbl;
         if (nbl == 1) break;
+        if (l + 1 >= EC_PYR_MAX_LEVELS) {
+            /* unreachable for int32 axes (see EC_PYR_MAX_LEVELS) */
+            ec__free(ctx, p);
+            return EC_CTX_FAIL(ctx, EC_EOVERFLOW,
+                               "pyramid: more than %d levels",
+                               EC_PYR_MAX_LEVELS);
+        }
         for (a = 0; a < 3; a++) p->nb[l + 1][a] = (p->nb[l][a] + 1) / 2;
     }
     p->n_levels = l + 1;
@@ -139,13 +146,22 @@ ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol, int32_t leaf,
                     m += 2;
                 }
     }
+    ec__count_add(&((ec_volume *)(void *)p->vol)->users, 1);
     *out = p;
     return EC_OK;
 }
 
-void ec_pyramid_destroy(ec_pyramid *p)
+ec_status ec_pyramid_destroy(ec_pyramid *p)
 {
-    if (!p) return;
+    int32_t n;
+    if (!p) return EC_OK;
+    n = ec__count_get(&p->users);
+    if (n != 0)
+        return EC_CTX_FAIL(p->ctx, EC_EBADSTATE,
+                           "pyramid_destroy: %d renderer%s still use%s it",
+                           (int)n, n == 1 ? "" : "s", n == 1 ? "s" : "");
+    ec__count_add(&((ec_volume *)(void *)p->vol)->users, -1);
     ec__free(p->ctx, p->mm);
     ec__free(p->ctx, p);
+    return EC_OK;
 }

@@ -44,11 +44,59 @@ struct ec_render {
     ec__pool *pool;
     ec__wstats *ws;
     ec__frame fr;
-    int bad;
+    int32_t busy;          /* in use: a call is running on it (atomic) */
+    size_t bytes;          /* held, without the TF tables */
+    size_t tf_bytes;       /* held by the TF tables */
     char msg[EC_MSG_SIZE];
 };
 
 #define R_FAIL(r, st, ...) ec__fail((r)->ctx, (r)->msg, (st), __VA_ARGS__)
+
+/* A call refused because another one is running on the renderer: the
+ * running call owns r->msg, so only the ctx hook hears of it. */
+static ec_status busy_fail(const ec_render *r, const char *what)
+{
+    static const char *const msg[] = {
+        "run: renderer in use (a render is running on it: from another "
+        "thread, or this is its own level callback)",
+        "set_tf: renderer in use (a render is running on it: from another "
+        "thread, or this is its own level callback)",
+        "destroy: renderer in use (a render is running on it: from another "
+        "thread, or this is its own level callback)"};
+    int i = what[0] == 'r' ? 0 : what[0] == 's' ? 1 : 2;
+    if (r->ctx->error_fn)
+        r->ctx->error_fn(r->ctx->error_user, EC_EBADSTATE, msg[i]);
+    return EC_EBADSTATE;
+}
+
+/* The allocator of ec_render_create: the ctx's, refusing any allocation
+ * that would take the renderer past the ctx's max_render_bytes. */
+typedef struct budget {
+    ec_allocator real;
+    uint64_t limit;        /* 0: none */
+    uint64_t used;
+    int over;
+} budget;
+
+static void *budget_alloc(void *user, size_t size, size_t align)
+{
+    budget *b = (budget *)user;
+    void *p;
+    if (b->limit && ((uint64_t)size > b->limit ||
+                     b->used > b->limit - (uint64_t)size)) {
+        b->over = 1;
+        return NULL;
+    }
+    p = b->real.alloc(b->real.user, size, align);
+    if (p) b->used += size;
+    return p;
+}
+
+static void budget_free(void *user, void *p)
+{
+    budget *b = (budget *)user;
+    b->real.free(b->real.user, p);
+}
 
 void ec_render_desc_init(ec_render_desc *d)
 {
@@ -113,6 +161,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     ec_status st;
     int need_aux, need_cells, need_dist;
     const uint32_t all_methods = EC_METHODS_ALL;
+    budget b;
+    ec_ctx tc;             /* ctx whose allocations count against b */
     if (out) *out = NULL;
     if (!ctx) return EC_EINVAL;
     if (!pyr || !desc || !out)
@@ -138,8 +188,23 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (d.n_threads < 0 || d.n_threads > 256)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: n_threads %d not in 0..256",
                            (int)d.n_threads);
-    r = (ec_render *)ec__calloc(ctx, 1, sizeof *r);
-    if (!r) return EC_CTX_FAIL(ctx, EC_ENOMEM, "render: out of memory");
+    b.real = ctx->alloc;
+    b.limit = ctx->max_render_bytes;
+    b.used = 0;
+    b.over = 0;
+    tc = *ctx;
+    tc.alloc.alloc = budget_alloc;
+    tc.alloc.free = budget_free;
+    tc.alloc.user = &b;
+    tc.error_fn = NULL;
+    r = (ec_render *)ec__calloc(&tc, 1, sizeof *r);
+    if (!r) {
+        if (b.over)
+            return EC_CTX_FAIL(ctx, EC_EOVERFLOW,
+                               "render: more than the ctx's max_render_bytes "
+                               "%llu", (unsigned long long)b.limit);
+        return EC_CTX_FAIL(ctx, EC_ENOMEM, "render: out of memory");
+    }
     r->ctx = ctx;
     r->pyr = pyr;
     r->vol = pyr->vol;
@@ -155,20 +220,27 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     /* progressive: cell and neighbourhood bits; distance: cell bits */
     need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) ? 2
                  : need_dist ? 1 : 0;
-    if (d.outputs & EC_OUT_RGBA) r->rgba = (float *)ec__calloc(ctx, npix, 16);
-    if (d.outputs & EC_OUT_DEPTH) r->z = (float *)ec__calloc(ctx, npix, 4);
-    if (d.outputs & EC_OUT_SKIP) r->s = (float *)ec__calloc(ctx, npix, 4);
-    if (d.outputs & EC_OUT_ALPHA) r->a = (float *)ec__calloc(ctx, npix, 4);
-    if (need_aux) {
-        r->dv = (float *)ec__calloc(ctx, npix, 4);
-        r->db = (float *)ec__calloc(ctx, npix, 4);
+    /* every buffer counts against the budget; each one is checked before
+     * it is allocated, so a renderer over the limit fails at the first
+     * allocation that would pass it */
+    if (d.outputs & EC_OUT_RGBA) r->rgba = (float *)ec__calloc(&tc, npix, 16);
+    if ((d.outputs & EC_OUT_DEPTH) && !b.over)
+        r->z = (float *)ec__calloc(&tc, npix, 4);
+    if ((d.outputs & EC_OUT_SKIP) && !b.over)
+        r->s = (float *)ec__calloc(&tc, npix, 4);
+    if ((d.outputs & EC_OUT_ALPHA) && !b.over)
+        r->a = (float *)ec__calloc(&tc, npix, 4);
+    if (need_aux && !b.over) {
+        r->dv = (float *)ec__calloc(&tc, npix, 4);
+        r->db = (float *)ec__calloc(&tc, npix, 4);
     }
-    if (need_cells == 2)
-        r->dirs = (float *)ec__calloc(ctx, npix, 3 * sizeof(float));
-    if (d.methods & EC_METHOD_BIT(EC_IDEAL))
-        r->kfirst = (int32_t *)ec__calloc(ctx, npix, 4);
-    r->ws = (ec__wstats *)ec__calloc(ctx, (size_t)r->n_threads,
-                                     sizeof(ec__wstats));
+    if (need_cells == 2 && !b.over)
+        r->dirs = (float *)ec__calloc(&tc, npix, 3 * sizeof(float));
+    if ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !b.over)
+        r->kfirst = (int32_t *)ec__calloc(&tc, npix, 4);
+    if (!b.over)
+        r->ws = (ec__wstats *)ec__calloc(&tc, (size_t)r->n_threads,
+                                         sizeof(ec__wstats));
     if (((d.outputs & EC_OUT_RGBA) && !r->rgba) ||
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
@@ -176,11 +248,12 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         (need_aux && (!r->dv || !r->db)) || (need_cells == 2 && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
-    if (ec__class_alloc(ctx, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
+    if (ec__class_alloc(&tc, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
         goto oom;
     if (need_dist &&
-        ec__dist_alloc(ctx, pyr, r->n_threads, &r->dist) != EC_OK)
+        ec__dist_alloc(&tc, pyr, r->n_threads, &r->dist) != EC_OK)
         goto oom;
+    r->bytes = (size_t)b.used;
     st = ec__pool_create(ctx, r->n_threads, &r->pool);
     if (st != EC_OK) {
         int32_t nt = r->n_threads;
@@ -192,21 +265,31 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                            (int)nt);
     }
     r->msg[0] = '\0';
+    ec__count_add(&((ec_pyramid *)(void *)pyr)->users, 1);
     *out = r;
     return EC_OK;
 oom:
     free_buffers(r);
     ec__free(ctx, r);
+    if (b.over)
+        return EC_CTX_FAIL(ctx, EC_EOVERFLOW,
+                           "render: %dx%d with these methods needs more than "
+                           "the ctx's max_render_bytes %llu",
+                           (int)d.width, (int)d.height,
+                           (unsigned long long)b.limit);
     return EC_CTX_FAIL(ctx, EC_ENOMEM, "render: out of memory for %dx%d buffers",
                        (int)d.width, (int)d.height);
 }
 
-void ec_render_destroy(ec_render *r)
+ec_status ec_render_destroy(ec_render *r)
 {
-    if (!r) return;
+    if (!r) return EC_OK;
+    if (!ec__flag_try(&r->busy)) return busy_fail(r, "destroy");
+    ec__count_add(&((ec_pyramid *)(void *)r->pyr)->users, -1);
     ec__pool_destroy(r->pool);
     free_buffers(r);
     ec__free(r->ctx, r);
+    return EC_OK;
 }
 
 const char *ec_render_last_error(const ec_render *r)
@@ -226,14 +309,22 @@ const float *ec_render_output(const ec_render *r, uint32_t which)
     }
 }
 
-ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
+static ec_status set_tf_locked(ec_render *r, const ec_tf *tf)
 {
     float *raw, *tab, *tmp, *a2;
     int32_t *nzc, *zrun;
-    size_t n;
-    if (!r) return EC_EINVAL;
+    size_t n, need;
     if (!tf) return R_FAIL(r, EC_EINVAL, "set_tf: tf is NULL");
     n = 4 * (size_t)tf->m;
+    /* 3 tables of n floats, the prefix counts, the zero runs, the pairs */
+    need = (3 * n + 2 * (size_t)tf->m) * sizeof(float) +
+           (2 * (size_t)tf->m + 2) * sizeof(int32_t);
+    if (r->ctx->max_render_bytes &&
+        (uint64_t)r->bytes + (uint64_t)need > r->ctx->max_render_bytes)
+        return R_FAIL(r, EC_EOVERFLOW,
+                      "set_tf: %zu bytes of tables would take the renderer "
+                      "past the ctx's max_render_bytes %llu",
+                      need, (unsigned long long)r->ctx->max_render_bytes);
     raw = (float *)ec__calloc(r->ctx, n, sizeof(float));
     tab = (float *)ec__calloc(r->ctx, n, sizeof(float));
     tmp = (float *)ec__calloc(r->ctx, n, sizeof(float));
@@ -269,7 +360,18 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     r->tf_dt = 0.0;
     r->class_valid = 0;
     r->dist_valid = 0;
+    r->tf_bytes = need;
     return EC_OK;
+}
+
+ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
+{
+    ec_status s;
+    if (!r) return EC_EINVAL;
+    if (!ec__flag_try(&r->busy)) return busy_fail(r, "set_tf");
+    s = set_tf_locked(r, tf);
+    ec__flag_clear(&r->busy);
+    return s;
 }
 
 /* A one-time cost, reported as > 0 even below the clock's resolution so
@@ -661,6 +763,9 @@ static void derive_kernels(ec_render *r, const ec_settings *st)
         fr->isa = EC_ISA_SCALAR;
     } else {
         fr->kern = ec__kern_select(fr->isa, v);
+        /* volumes beyond the kernels' 32-bit offsets run the scalar ones:
+         * report what runs */
+        if (fr->kern == ec__kern_scalar(v->type)) fr->isa = EC_ISA_SCALAR;
     }
 }
 
@@ -834,9 +939,9 @@ static void collect(ec_render *r, ec_level_stats *ls)
     }
 }
 
-ec_status ec_render_run(ec_render *r, const ec_camera *cam,
-                        const ec_settings *settings, ec_level_fn fn, void *user,
-                        ec_frame_stats *stats)
+static ec_status run_locked(ec_render *r, const ec_camera *cam,
+                            const ec_settings *settings, ec_level_fn fn,
+                            void *user, ec_frame_stats *stats)
 {
     ec_settings st;
     ec_frame_stats fs;
@@ -845,9 +950,7 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
     int32_t n_levels, l, interval;
     uint32_t fpu;
     int progressive;
-    if (!r) return EC_EINVAL;
     if (!cam) return R_FAIL(r, EC_EINVAL, "run: camera is NULL");
-    if (r->bad) return R_FAIL(r, EC_EBADSTATE, "run: renderer unusable");
     if (!r->tf_raw) return R_FAIL(r, EC_ENOTF, "run: no transfer function set");
     if (stats && stats->struct_size < sizeof(size_t))
         return R_FAIL(r, EC_EINVAL, "run: stats->struct_size not set");
@@ -963,5 +1066,17 @@ ec_status ec_render_run(ec_render *r, const ec_camera *cam,
         ec_memcpy(stats, &fs, n);
         stats->struct_size = n;
     }
+    return s;
+}
+
+ec_status ec_render_run(ec_render *r, const ec_camera *cam,
+                        const ec_settings *settings, ec_level_fn fn, void *user,
+                        ec_frame_stats *stats)
+{
+    ec_status s;
+    if (!r) return EC_EINVAL;
+    if (!ec__flag_try(&r->busy)) return busy_fail(r, "run");
+    s = run_locked(r, cam, settings, fn, user, stats);
+    ec__flag_clear(&r->busy);
     return s;
 }

@@ -26,6 +26,14 @@ ec_status ec_tf_create(ec_ctx *ctx, const float *rgba, int32_t m, float lo,
                            (double)lo, (double)hi);
     if ((double)hi - (double)lo > 1e30)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "tf: range too wide");
+    /* Rendering runs with denormals read as zero (cpu.c): a denormal
+     * bound would read as 0, and hi - lo could vanish. */
+    if ((lo != 0.0f && fabsf(lo) < FLT_MIN) ||
+        (hi != 0.0f && fabsf(hi) < FLT_MIN))
+        return EC_CTX_FAIL(ctx, EC_EINVAL,
+                           "tf: lo %g / hi %g: a denormal bound (use 0 or "
+                           "|x| >= %g)", (double)lo, (double)hi,
+                           (double)FLT_MIN);
     for (i = 0; i < 4 * m; i++) {
         float x = rgba[i];
         if (!finite_f(x))

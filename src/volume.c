@@ -179,11 +179,18 @@ ec_status ec_volume_create(ec_ctx *ctx, const ec_volume_desc *desc,
     return EC_OK;
 }
 
-void ec_volume_destroy(ec_volume *v)
+ec_status ec_volume_destroy(ec_volume *v)
 {
-    if (!v) return;
+    int32_t n;
+    if (!v) return EC_OK;
+    n = ec__count_get(&v->users);
+    if (n != 0)
+        return EC_CTX_FAIL(v->ctx, EC_EBADSTATE,
+                           "volume_destroy: %d pyramid%s still use%s it",
+                           (int)n, n == 1 ? "" : "s", n == 1 ? "s" : "");
     ec__free(v->ctx, v->owned);
     ec__free(v->ctx, v);
+    return EC_OK;
 }
 
 float ec__trilinear(const ec_volume *v, const float u[3])

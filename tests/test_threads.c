@@ -5,7 +5,9 @@
  * callback's contract (levels in order, intervals Ns, Ns/2, ..., 1, rays
  * per level, preview fill of pixels not cast yet, statistics); cancelling
  * from the callback and rendering again; two renderers running at once on
- * one pyramid; the caller's floating-point control state restored. Also
+ * one pyramid; the caller's floating-point control state restored; calls
+ * on a renderer from its own callback or from a second thread while it
+ * renders refused with EC_EBADSTATE. Also
  * built with -fsanitize=thread (make check-tsan): kept small.
  */
 #include "ec_test.h"
@@ -607,6 +609,167 @@ static void test_concurrent_renderers(void **state)
 }
 #endif
 
+/* Calls on a renderer from inside its own level callback: each is refused
+ * with EC_EBADSTATE and changes nothing (the frame finishes with brute's
+ * image); the const getters work; after the frame the same calls work. */
+typedef struct reenter {
+    ec_render *r;
+    const ec_tf *tf;
+    const ec_camera *cam;
+    int calls;
+    ec_status run, set_tf, destroy;
+    int output_ok;
+} reenter;
+
+static int32_t reenter_cb(void *user, const ec_level_info *info)
+{
+    reenter *re = user;
+    (void)info;
+    re->calls++;
+    re->run = ec_render_run(re->r, re->cam, NULL, NULL, NULL, NULL);
+    re->set_tf = ec_render_set_tf(re->r, re->tf);
+    re->destroy = ec_render_destroy(re->r);
+    re->output_ok = ec_render_output(re->r, EC_OUT_RGBA) == info->rgba &&
+                    ec_render_last_error(re->r) != NULL;
+    return 0;
+}
+
+static void test_reentry_refused(void **state)
+{
+    fixture *fx = *state;
+    ec_render *r = mk_render(fx, 2);
+    img *ref = malloc(sizeof *ref), *got = malloc(sizeof *got);
+    ec_camera cam;
+    ec_settings st;
+    reenter re;
+    assert_non_null(ref);
+    assert_non_null(got);
+    cam_inside(&cam);
+    ec_settings_init(&st);
+    st.method = EC_BRUTE;
+    assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    grab(r, ref);
+    memset(&re, 0, sizeof re);
+    re.r = r;
+    re.tf = fx->tf;
+    re.cam = &cam;
+    st.method = EC_PROGRESSIVE;
+    st.ns = 4;
+    assert_int_equal(ec_render_run(r, &cam, &st, reenter_cb, &re, NULL), EC_OK);
+    assert_int_equal(re.calls, 3);
+    assert_int_equal(re.run, EC_EBADSTATE);
+    assert_int_equal(re.set_tf, EC_EBADSTATE);
+    assert_int_equal(re.destroy, EC_EBADSTATE);
+    assert_true(re.output_ok);
+    grab(r, got);
+    assert_memory_equal(ref->rgba, got->rgba, sizeof ref->rgba);
+    assert_memory_equal(ref->z, got->z, sizeof ref->z);
+    /* the renderer is intact and usable */
+    assert_int_equal(ec_render_set_tf(r, fx->tf), EC_OK);
+    assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    grab(r, got);
+    assert_memory_equal(ref->rgba, got->rgba, sizeof ref->rgba);
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    free(ref);
+    free(got);
+}
+
+#if EC_THREADS
+/* One renderer used from two threads: while thread A's frame waits in its
+ * level callback, thread B's ec_render_run, ec_render_set_tf and
+ * ec_render_destroy on the same renderer return EC_EBADSTATE; A's frame
+ * is then bitwise brute's. */
+typedef struct duel {
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    int a_waiting, b_done;
+    ec_render *r;
+    const ec_tf *tf;
+    ec_camera cam;
+    ec_status b_run, b_set_tf, b_destroy, a_rc;
+} duel;
+
+static int32_t duel_cb(void *user, const ec_level_info *info)
+{
+    duel *d = user;
+    if (info->level != 0) return 0;
+    pthread_mutex_lock(&d->mu);
+    d->a_waiting = 1;
+    pthread_cond_broadcast(&d->cv);
+    while (!d->b_done) pthread_cond_wait(&d->cv, &d->mu);
+    pthread_mutex_unlock(&d->mu);
+    return 0;
+}
+
+static void *duel_a(void *arg)
+{
+    duel *d = arg;
+    ec_settings st;
+    ec_settings_init(&st);
+    st.method = EC_PROGRESSIVE;
+    d->a_rc = ec_render_run(d->r, &d->cam, &st, duel_cb, d, NULL);
+    return NULL;
+}
+
+static void *duel_b(void *arg)
+{
+    duel *d = arg;
+    pthread_mutex_lock(&d->mu);
+    while (!d->a_waiting) pthread_cond_wait(&d->cv, &d->mu);
+    pthread_mutex_unlock(&d->mu);
+    d->b_run = ec_render_run(d->r, &d->cam, NULL, NULL, NULL, NULL);
+    d->b_set_tf = ec_render_set_tf(d->r, d->tf);
+    d->b_destroy = ec_render_destroy(d->r);
+    pthread_mutex_lock(&d->mu);
+    d->b_done = 1;
+    pthread_cond_broadcast(&d->cv);
+    pthread_mutex_unlock(&d->mu);
+    return NULL;
+}
+
+static void test_second_thread_refused(void **state)
+{
+    fixture *fx = *state;
+    duel *d = calloc(1, sizeof *d);
+    img *ref = malloc(sizeof *ref), *got = malloc(sizeof *got);
+    pthread_t ta, tb;
+    ec_settings st;
+    int rep;
+    assert_non_null(d);
+    assert_non_null(ref);
+    assert_non_null(got);
+    d->r = mk_render(fx, 2);
+    d->tf = fx->tf;
+    cam_outside(&d->cam);
+    ec_settings_init(&st);
+    st.method = EC_BRUTE;
+    assert_int_equal(ec_render_run(d->r, &d->cam, &st, NULL, NULL, NULL), EC_OK);
+    grab(d->r, ref);
+    for (rep = 0; rep < 3; rep++) {
+        pthread_mutex_init(&d->mu, NULL);
+        pthread_cond_init(&d->cv, NULL);
+        d->a_waiting = d->b_done = 0;
+        assert_int_equal(pthread_create(&ta, NULL, duel_a, d), 0);
+        assert_int_equal(pthread_create(&tb, NULL, duel_b, d), 0);
+        assert_int_equal(pthread_join(ta, NULL), 0);
+        assert_int_equal(pthread_join(tb, NULL), 0);
+        pthread_cond_destroy(&d->cv);
+        pthread_mutex_destroy(&d->mu);
+        assert_int_equal(d->a_rc, EC_OK);
+        assert_int_equal(d->b_run, EC_EBADSTATE);
+        assert_int_equal(d->b_set_tf, EC_EBADSTATE);
+        assert_int_equal(d->b_destroy, EC_EBADSTATE);
+        grab(d->r, got);
+        assert_memory_equal(ref->rgba, got->rgba, sizeof ref->rgba);
+        assert_memory_equal(ref->z, got->z, sizeof ref->z);
+    }
+    assert_int_equal(ec_render_destroy(d->r), EC_OK);
+    free(d);
+    free(ref);
+    free(got);
+}
+#endif
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -619,7 +782,10 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_fp_state_restored, setup_fixture, teardown_fixture),
 #endif
         cmocka_unit_test_setup_teardown(test_denormals, setup_fixture, teardown_fixture),
+        cmocka_unit_test_setup_teardown(test_reentry_refused, setup_fixture, teardown_fixture),
 #if EC_THREADS
+        cmocka_unit_test_setup_teardown(test_second_thread_refused, setup_fixture,
+                                        teardown_fixture),
         cmocka_unit_test_setup_teardown(test_concurrent_renderers, setup_fixture,
                                         teardown_fixture),
 #endif

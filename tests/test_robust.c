@@ -1,0 +1,408 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Misuse and limits of the core: destroying a volume or pyramid that
+ * another object still uses, the renderer memory limit of the ctx, the
+ * deepest pyramids (an axis of 2^24 + 3 voxels with leaf 2 needs 25
+ * levels), transfer functions with denormal bounds, and the ISA reported
+ * for a volume beyond the SIMD kernels' 32-bit offsets.
+ */
+#define _DEFAULT_SOURCE /* MAP_ANONYMOUS, MAP_NORESERVE */
+#include "ec_test.h"
+#if defined(__unix__) || defined(__APPLE__)
+#include <sys/mman.h>
+#define HAVE_MMAP 1
+#endif
+
+static const float nodes3[] = {0.0f,   0.0f, 0.0f, 0.0f, 0.0f,
+                               100.0f, 0.0f, 0.0f, 0.0f, 0.0f,
+                               255.0f, 1.0f, 0.8f, 0.6f, 0.9f};
+
+static void cam_at(ec_camera *c, float ex, float ey, float ez)
+{
+    memset(c, 0, sizeof *c);
+    c->eye[0] = ex;
+    c->eye[1] = ey;
+    c->eye[2] = ez;
+    c->forward[2] = 1.0f;
+    c->up[1] = 1.0f;
+    c->fov_deg = 60.0f;
+}
+
+static void u8_desc(ec_volume_desc *d, const uint8_t *v, int32_t nx,
+                    int32_t ny, int32_t nz)
+{
+    ec_volume_desc_init(d);
+    d->nx = nx;
+    d->ny = ny;
+    d->nz = nz;
+    d->type = EC_U8;
+    d->spacing[0] = d->spacing[1] = d->spacing[2] = 1.0f;
+    d->data = v;
+}
+
+/* A volume used by a pyramid, a pyramid used by a renderer: their destroy
+ * calls return EC_EBADSTATE and leave them working. */
+static void test_destroy_in_use(void **state)
+{
+    static uint8_t v[8 * 8 * 8];
+    ec_ctx *ctx = NULL;
+    ec_volume_desc d;
+    ec_volume *vol = NULL;
+    ec_pyramid *pyr = NULL, *pyr2 = NULL;
+    ec_tf *tf = NULL;
+    ec_render *r = NULL;
+    ec_render_desc rd;
+    ec_camera cam;
+    size_t i;
+    float before[4 * 6 * 5];
+    (void)state;
+    for (i = 0; i < sizeof v; i++) v[i] = (uint8_t)(i * 37u);
+    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+    u8_desc(&d, v, 8, 8, 8);
+    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, 2, &pyr), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, 4, &pyr2), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
+                     EC_OK);
+    ec_render_desc_init(&rd);
+    rd.width = 6;
+    rd.height = 5;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    cam_at(&cam, 3.5f, 3.5f, -6.0f);
+    assert_int_equal(ec_render_run(r, &cam, NULL, NULL, NULL, NULL), EC_OK);
+    memcpy(before, ec_render_output(r, EC_OUT_RGBA), sizeof before);
+
+    assert_int_equal(ec_volume_destroy(vol), EC_EBADSTATE);
+    assert_non_null(strstr(ec_ctx_last_error(ctx), "2 pyramids"));
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_EBADSTATE);
+    assert_non_null(strstr(ec_ctx_last_error(ctx), "1 renderer"));
+    /* still intact: the same frame again */
+    assert_int_equal(ec_render_run(r, &cam, NULL, NULL, NULL, NULL), EC_OK);
+    assert_memory_equal(before, ec_render_output(r, EC_OUT_RGBA),
+                        sizeof before);
+
+    assert_int_equal(ec_pyramid_destroy(pyr2), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_EBADSTATE); /* pyr left */
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    assert_int_equal(ec_render_destroy(NULL), EC_OK);
+    assert_int_equal(ec_pyramid_destroy(NULL), EC_OK);
+    assert_int_equal(ec_volume_destroy(NULL), EC_OK);
+    ec_tf_destroy(tf);
+    ec_ctx_destroy(ctx);
+}
+
+/* Counting allocator: live and peak bytes. */
+typedef struct peak_alloc {
+    size_t live, peak;
+} peak_alloc;
+
+static void *pa_alloc(void *user, size_t size, size_t align)
+{
+    peak_alloc *p = user;
+    unsigned char *b;
+    if (align > 64) return NULL;
+    b = malloc(size + 64);
+    if (!b) return NULL;
+    memcpy(b, &size, sizeof size);
+    p->live += size;
+    if (p->live > p->peak) p->peak = p->live;
+    return b + 64;
+}
+
+static void pa_free(void *user, void *ptr)
+{
+    peak_alloc *p = user;
+    size_t size;
+    if (!ptr) return;
+    memcpy(&size, (unsigned char *)ptr - 64, sizeof size);
+    p->live -= size;
+    free((unsigned char *)ptr - 64);
+}
+
+/* The ctx's max_render_bytes: a renderer that would need more fails with
+ * EC_EOVERFLOW before it allocates past the limit; one within it works. */
+static void test_render_memory_limit(void **state)
+{
+    static uint8_t v[16 * 16 * 16];
+    peak_alloc pa;
+    ec_ctx_desc cd;
+    ec_ctx *ctx = NULL;
+    ec_volume_desc d;
+    ec_volume *vol = NULL;
+    ec_pyramid *pyr = NULL;
+    ec_tf *tf = NULL;
+    ec_render *r = NULL;
+    ec_render_desc rd;
+    size_t base, i;
+    const uint64_t limit = 200000;
+    (void)state;
+    for (i = 0; i < sizeof v; i++) v[i] = (uint8_t)(i * 13u);
+    memset(&pa, 0, sizeof pa);
+    ec_ctx_desc_init(&cd);
+    cd.allocator.alloc = pa_alloc;
+    cd.allocator.free = pa_free;
+    cd.allocator.user = &pa;
+    cd.max_render_bytes = limit;
+    assert_int_equal(ec_ctx_create(&cd, &ctx), EC_OK);
+    u8_desc(&d, v, 16, 16, 16);
+    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 256, 0.0f, &tf),
+                     EC_OK);
+    base = pa.live;
+
+    /* 256x256 RGBA alone is 1 MiB: refused, without passing the limit */
+    pa.peak = pa.live;
+    ec_render_desc_init(&rd);
+    rd.width = 256;
+    rd.height = 256;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_EOVERFLOW);
+    assert_null(r);
+    assert_non_null(strstr(ec_ctx_last_error(ctx), "max_render_bytes"));
+    assert_true(pa.peak - base <= limit);
+    assert_int_equal(pa.live, base);
+
+    /* 32x32 fits: buffers, classification and TF tables within it */
+    pa.peak = pa.live;
+    rd.width = 32;
+    rd.height = 32;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    {
+        ec_camera cam;
+        cam_at(&cam, 7.5f, 7.5f, -10.0f);
+        assert_int_equal(ec_render_run(r, &cam, NULL, NULL, NULL, NULL),
+                         EC_OK);
+    }
+    assert_true(pa.peak - base <= limit);
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    r = NULL;
+
+    /* a TF whose tables would pass the limit: EC_EOVERFLOW, and the
+     * renderer keeps rendering with its previous TF */
+    {
+        ec_tf *big = NULL;
+        ec_camera cam;
+        assert_int_equal(
+            ec_tf_create_from_nodes(ctx, nodes3, 3, 1 << 16, 0.0f, &big),
+            EC_OK);
+        assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+        assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+        assert_int_equal(ec_render_set_tf(r, big), EC_EOVERFLOW);
+        assert_non_null(strstr(ec_render_last_error(r), "max_render_bytes"));
+        cam_at(&cam, 7.5f, 7.5f, -10.0f);
+        assert_int_equal(ec_render_run(r, &cam, NULL, NULL, NULL, NULL),
+                         EC_OK);
+        assert_int_equal(ec_render_destroy(r), EC_OK);
+        ec_tf_destroy(big);
+    }
+    ec_tf_destroy(tf);
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    ec_ctx_destroy(ctx);
+    assert_int_equal(pa.live, 0);
+}
+
+/* An axis of 2^24 + 3 voxels with leaf 2 has 2^23 + 1 leaf blocks along
+ * it: 25 levels. The pyramid builds, and block skipping over it gives
+ * brute force's image. */
+static void test_deep_pyramid(void **state)
+{
+    const int32_t nx = (1 << 24) + 3;
+    uint8_t *v = calloc((size_t)nx * 4, 1);
+    ec_ctx_desc cd;
+    ec_ctx *ctx = NULL;
+    ec_volume_desc d;
+    ec_volume *vol = NULL;
+    ec_pyramid *pyr = NULL;
+    ec_tf *tf = NULL;
+    ec_render *r = NULL;
+    ec_render_desc rd;
+    ec_camera cam;
+    ec_settings st;
+    float ref[4 * 4 * 3];
+    int32_t i;
+    (void)state;
+    assert_non_null(v);
+    /* a wall across the axis near its far end */
+    for (i = 0; i < 4; i++) v[(size_t)i * (size_t)nx + (size_t)nx - 5] = 255;
+    ec_ctx_desc_init(&cd);
+    cd.max_dim = nx;
+    assert_int_equal(ec_ctx_create(&cd, &ctx), EC_OK);
+    u8_desc(&d, v, nx, 2, 2);
+    d.flags = EC_VOLUME_BORROW;
+    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, 2, &pyr), EC_OK);
+    assert_true(pyr->n_levels == 25);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
+                     EC_OK);
+    ec_render_desc_init(&rd);
+    rd.width = 4;
+    rd.height = 3;
+    rd.methods = EC_METHOD_BIT(EC_BRUTE) | EC_METHOD_BIT(EC_BLOCK);
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    /* from just past the middle of the axis, looking along +x */
+    memset(&cam, 0, sizeof cam);
+    cam.eye[0] = (float)(nx - 400);
+    cam.eye[1] = 0.5f;
+    cam.eye[2] = 0.5f;
+    cam.forward[0] = 1.0f;
+    cam.up[2] = 1.0f;
+    cam.fov_deg = 0.1f;
+    ec_settings_init(&st);
+    st.method = EC_BRUTE;
+    st.step = 0.5f;
+    st.t_max = 1000.0f; /* the far end of the axis is 2^24 mm away */
+    st.shade = 0;
+    assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    memcpy(ref, ec_render_output(r, EC_OUT_RGBA), sizeof ref);
+    for (i = 0; i < 4 * 4 * 3; i += 4)
+        if (ref[i + 3] > 0.0f) break;
+    assert_true(i < 4 * 4 * 3); /* the wall is seen */
+    st.method = EC_BLOCK;
+    assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    assert_memory_equal(ref, ec_render_output(r, EC_OUT_RGBA), sizeof ref);
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    ec_tf_destroy(tf);
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    ec_ctx_destroy(ctx);
+    free(v);
+}
+
+/* Rendering reads denormals as zero, so a denormal TF bound is refused
+ * where the TF is made; the smallest normal bounds are accepted and
+ * render. */
+static void test_tf_denormal_bounds(void **state)
+{
+    static const float tab[8] = {1, 1, 1, 0, 1, 1, 1, 1};
+    ec_ctx *ctx = NULL;
+    ec_tf *tf = NULL;
+    (void)state;
+    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+    assert_int_equal(ec_tf_create(ctx, tab, 2, 0.0f, 1e-40f, 0.0f, &tf),
+                     EC_EINVAL);
+    assert_non_null(strstr(ec_ctx_last_error(ctx), "denormal"));
+    assert_int_equal(ec_tf_create(ctx, tab, 2, -1e-42f, 1.0f, 0.0f, &tf),
+                     EC_EINVAL);
+    assert_int_equal(ec_tf_create(ctx, tab, 2, -3e-39f, -1e-39f, 0.0f, &tf),
+                     EC_EINVAL);
+    assert_null(tf);
+    assert_int_equal(ec_tf_create(ctx, tab, 2, 0.0f, FLT_MIN, 0.0f, &tf),
+                     EC_OK);
+    {
+        /* f32 volume of 0 and FLT_MIN: the TF maps FLT_MIN to opacity 1 */
+        static float v[4 * 4 * 4];
+        ec_volume_desc d;
+        ec_volume *vol = NULL;
+        ec_pyramid *pyr = NULL;
+        ec_render *r = NULL;
+        ec_render_desc rd;
+        ec_camera cam;
+        int i;
+        for (i = 0; i < 64; i++) v[i] = (i % 4 == 3) ? FLT_MIN : 0.0f;
+        ec_volume_desc_init(&d);
+        d.nx = d.ny = d.nz = 4;
+        d.type = EC_F32;
+        d.spacing[0] = d.spacing[1] = d.spacing[2] = 1.0f;
+        d.data = v;
+        assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+        assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
+        ec_render_desc_init(&rd);
+        rd.width = rd.height = 4;
+        assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+        assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+        cam_at(&cam, 1.5f, 1.5f, -4.0f);
+        assert_int_equal(ec_render_run(r, &cam, NULL, NULL, NULL, NULL),
+                         EC_OK);
+        assert_int_equal(ec_render_destroy(r), EC_OK);
+        assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+        assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    }
+    ec_tf_destroy(tf);
+    ec_ctx_destroy(ctx);
+}
+
+#if HAVE_MMAP && EC_HAVE_SIMD && (SIZE_MAX > 0xffffffffu)
+/* A borrowed 2x2x2 volume whose slices lie 2^31 bytes apart: its last
+ * voxel is beyond the SIMD kernels' 32-bit offsets, so it runs on the
+ * scalar kernels, and the frame statistics say so; the same voxels packed
+ * run on the best ISA. Both give the same image. */
+static void test_isa_reported(void **state)
+{
+    const size_t stride = (size_t)1 << 31;
+    const size_t len = stride + 4096;
+    unsigned char *m = mmap(NULL, len, PROT_READ | PROT_WRITE,
+                            MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    static uint8_t packed[8] = {0, 50, 100, 150, 200, 250, 255, 30};
+    ec_ctx *ctx = NULL;
+    ec_volume *vol[2] = {NULL, NULL};
+    ec_pyramid *pyr[2] = {NULL, NULL};
+    ec_tf *tf = NULL;
+    float img[2][4 * 3 * 3];
+    int k, i;
+    (void)state;
+    if (m == MAP_FAILED) {
+        skip(); /* no address space for the test */
+        return;
+    }
+    for (i = 0; i < 8; i++) m[(size_t)(i & 1) + 2u * (size_t)((i >> 1) & 1) +
+                             stride * (size_t)(i >> 2)] = packed[i];
+    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
+                     EC_OK);
+    for (k = 0; k < 2; k++) {
+        ec_volume_desc d;
+        ec_render_desc rd;
+        ec_render *r = NULL;
+        ec_camera cam;
+        ec_frame_stats fs;
+        u8_desc(&d, k ? m : packed, 2, 2, 2);
+        if (k) {
+            d.row_stride = 2;
+            d.slice_stride = stride;
+            d.flags = EC_VOLUME_BORROW;
+        }
+        assert_int_equal(ec_volume_create(ctx, &d, &vol[k]), EC_OK);
+        assert_int_equal(ec_pyramid_build(ctx, vol[k], 0, &pyr[k]), EC_OK);
+        ec_render_desc_init(&rd);
+        rd.width = rd.height = 3;
+        assert_int_equal(ec_render_create(ctx, pyr[k], &rd, &r), EC_OK);
+        assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+        cam_at(&cam, 0.5f, 0.5f, -3.0f);
+        memset(&fs, 0, sizeof fs);
+        fs.struct_size = sizeof fs;
+        assert_int_equal(ec_render_run(r, &cam, NULL, NULL, NULL, &fs), EC_OK);
+        if (k) assert_int_equal(fs.isa, EC_ISA_SCALAR);
+        else assert_int_equal(fs.isa, ec_isa_best());
+        memcpy(img[k], ec_render_output(r, EC_OUT_RGBA), sizeof img[k]);
+        assert_int_equal(ec_render_destroy(r), EC_OK);
+    }
+    assert_memory_equal(img[0], img[1], sizeof img[0]);
+    for (k = 0; k < 2; k++) {
+        assert_int_equal(ec_pyramid_destroy(pyr[k]), EC_OK);
+        assert_int_equal(ec_volume_destroy(vol[k]), EC_OK);
+    }
+    ec_tf_destroy(tf);
+    ec_ctx_destroy(ctx);
+    munmap(m, len);
+}
+#endif
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_destroy_in_use),
+        cmocka_unit_test(test_render_memory_limit),
+        cmocka_unit_test(test_deep_pyramid),
+        cmocka_unit_test(test_tf_denormal_bounds),
+#if HAVE_MMAP && EC_HAVE_SIMD && (SIZE_MAX > 0xffffffffu)
+        cmocka_unit_test(test_isa_reported),
+#endif
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
