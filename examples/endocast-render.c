@@ -81,6 +81,18 @@ static void print_usage(FILE *fp)
 "  --tf FILE           transfer function nodes \"value r g b a\" (ascending);\n"
 "                      table of 4096 entries, opacity per smallest spacing\n"
 "\n"
+"Reader limits (checked against a file's header before its data are read;\n"
+"0: no limit; sizes take a K, M or G suffix, powers of 1024)\n"
+"  --max-dim N         largest axis size (default 16384)\n"
+"  --max-voxels N      largest nx*ny*nz (default 1G)\n"
+"  --max-bytes N       largest voxel data (default 1G)\n"
+"  --max-ratio N       largest compression ratio of gzip data (default 256)\n"
+"  --max-records N     most TF nodes or path cameras (default 1M)\n"
+"  --any-data-file     a detached .nhdr may name a data file outside its\n"
+"                      directory (absolute, or through ..)\n"
+"  --max-render-bytes N most memory the renderer may hold (default 0: no\n"
+"                      limit)\n"
+"\n"
 "Camera (world mm)\n"
 "  --eye X,Y,Z         eye position (default: the centre of the volume)\n"
 "  --dir X,Y,Z         view direction (default 0,0,1: along +z)\n"
@@ -178,6 +190,8 @@ typedef struct options {
     int32_t repeat;
     int quiet, verbose;
     int out_fmt;
+    ec_io_read_options rd;  /* reader limits */
+    uint64_t max_render_bytes;
 } options;
 
 static int parse_float(const char *s, float *out)
@@ -202,6 +216,27 @@ static int parse_int(const char *s, long lo, long hi, int32_t *out)
     v = strtol(s, &end, 10);
     if (*end != '\0' || errno == ERANGE || v < lo || v > hi) return 0;
     *out = (int32_t)v;
+    return 1;
+}
+
+/* Non-negative integer with an optional K, M or G suffix (powers of 1024),
+ * at most hi. */
+static int parse_size_u64(const char *s, uint64_t hi, uint64_t *out)
+{
+    char *end;
+    unsigned long long v;
+    uint64_t mul = 1;
+    if (s == NULL || *s == '\0' || !isdigit((unsigned char)*s)) return 0;
+    errno = 0;
+    v = strtoull(s, &end, 10);
+    if (errno == ERANGE) return 0;
+    if (*end == 'K' || *end == 'k') mul = (uint64_t)1 << 10;
+    else if (*end == 'M' || *end == 'm') mul = (uint64_t)1 << 20;
+    else if (*end == 'G' || *end == 'g') mul = (uint64_t)1 << 30;
+    if (mul != 1) end++;
+    if (*end != '\0') return 0;
+    if ((uint64_t)v > hi / mul) return 0;
+    *out = (uint64_t)v * mul;
     return 1;
 }
 
@@ -315,6 +350,7 @@ static void options_init(options *o)
     o->threads = 1;
     o->frames = 0;
     o->repeat = 1;
+    ec_io_read_options_init(&o->rd);
 }
 
 enum { PARSE_OK = 0, PARSE_HELP = -1, PARSE_VERSION = -2 };
@@ -342,12 +378,14 @@ static int parse_args(int argc, char **argv, options *o)
         /* Flags. */
         if (!strcmp(name, "--help") || !strcmp(name, "--quiet") ||
             !strcmp(name, "--verbose") || !strcmp(name, "--version") ||
-            !strcmp(name, "--no-shade")) {
+            !strcmp(name, "--no-shade") || !strcmp(name, "--any-data-file")) {
             if (eq) return usage_error("%s takes no value", name);
             if (!strcmp(name, "--help")) return PARSE_HELP;
             if (!strcmp(name, "--version")) return PARSE_VERSION;
             if (!strcmp(name, "--quiet")) o->quiet = 1;
             else if (!strcmp(name, "--no-shade")) o->shade = 0;
+            else if (!strcmp(name, "--any-data-file"))
+                o->rd.flags |= EC_IO_READ_ANY_DATA_FILE;
             else o->verbose = 1;
             continue;
         }
@@ -507,6 +545,31 @@ static int parse_args(int argc, char **argv, options *o)
             if (!parse_int(val, 1, MAX_FRAMES, &o->frames))
                 return usage_error("--frames '%s': expected an integer >= 1",
                                    val);
+        } else if (!strcmp(name, "--max-dim") ||
+                   !strcmp(name, "--max-records")) {
+            uint64_t n;
+            if (!parse_size_u64(val, INT32_MAX, &n))
+                return usage_error("%s '%s': expected an integer 0..%ld "
+                                   "(K, M, G suffixes)", name, val,
+                                   (long)INT32_MAX);
+            if (!strcmp(name, "--max-dim")) o->rd.max_dim = (int32_t)n;
+            else o->rd.max_records = (int32_t)n;
+        } else if (!strcmp(name, "--max-ratio")) {
+            uint64_t n;
+            if (!parse_size_u64(val, UINT32_MAX, &n))
+                return usage_error("--max-ratio '%s': expected an integer "
+                                   "0..%lu", val, (unsigned long)UINT32_MAX);
+            o->rd.max_ratio = (uint32_t)n;
+        } else if (!strcmp(name, "--max-voxels") ||
+                   !strcmp(name, "--max-bytes") ||
+                   !strcmp(name, "--max-render-bytes")) {
+            uint64_t n;
+            if (!parse_size_u64(val, UINT64_MAX, &n))
+                return usage_error("%s '%s': expected an integer >= 0 (K, M, "
+                                   "G suffixes)", name, val);
+            if (!strcmp(name, "--max-voxels")) o->rd.max_voxels = n;
+            else if (!strcmp(name, "--max-bytes")) o->rd.max_bytes = n;
+            else o->max_render_bytes = n;
         } else if (!strcmp(name, "--repeat")) {
             if (!parse_int(val, 1, MAX_REPEAT, &o->repeat))
                 return usage_error("--repeat '%s': expected an integer "
@@ -895,7 +958,7 @@ static void app_free(app *a)
     ec_pyramid_destroy(a->pyr);
     ec_volume_destroy(a->vol);
     ec_ctx_destroy(a->ctx);
-    if (a->cams) ec_io_free(NULL, a->cams);
+    if (a->cams) ec_io_free(&a->o.rd, a->cams);
     free(a->runs);
     free(a->fr);
     free(a->tmp);
@@ -937,7 +1000,15 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
     ec_status st;
     double t0 = now_ms(), t1;
 
-    st = ec_ctx_create(NULL, &a->ctx);
+    {
+        ec_ctx_desc cd;
+        ec_ctx_desc_init(&cd);
+        cd.max_render_bytes = o->max_render_bytes;
+        /* the core's own axis limit follows a larger reader limit */
+        if (o->rd.max_dim == 0 || o->rd.max_dim > 32768)
+            cd.max_dim = o->rd.max_dim == 0 ? INT32_MAX : o->rd.max_dim;
+        st = ec_ctx_create(&cd, &a->ctx);
+    }
     if (st != EC_OK) {
         fail_msg("ec_ctx_create: %s", ec_status_str(st));
         return EXIT_RUNTIME;
@@ -945,10 +1016,10 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
 
     memset(&iov, 0, sizeof iov);
     if (ends_with(o->volume, ".nrrd") || ends_with(o->volume, ".nhdr"))
-        st = ec_io_read_nrrd(o->volume, NULL, &iov, msg, sizeof msg);
+        st = ec_io_read_nrrd(o->volume, &o->rd, &iov, msg, sizeof msg);
     else
-        st = ec_io_read_raw(o->volume, NULL, o->dims, o->type, o->spacing, &iov,
-                            msg, sizeof msg);
+        st = ec_io_read_raw(o->volume, &o->rd, o->dims, o->type, o->spacing,
+                            &iov, msg, sizeof msg);
     if (st != EC_OK) {
         ec_io_volume_free(&iov);
         return io_fail("reading volume", o->volume, st, msg);
@@ -971,14 +1042,14 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
     ec_io_volume_free(&iov);
 
     msg[0] = '\0';
-    st = ec_io_read_tf(o->tf, NULL, &nodes, &n_nodes, msg, sizeof msg);
+    st = ec_io_read_tf(o->tf, &o->rd, &nodes, &n_nodes, msg, sizeof msg);
     if (st != EC_OK) {
-        if (nodes) ec_io_free(NULL, nodes);
+        if (nodes) ec_io_free(&o->rd, nodes);
         return io_fail("reading transfer function", o->tf, st, msg);
     }
     st = ec_tf_create_from_nodes(a->ctx, nodes, n_nodes, TF_ENTRIES, 0.0f,
                                  &tf);
-    ec_io_free(NULL, nodes);
+    ec_io_free(&o->rd, nodes);
     if (st != EC_OK) {
         char what[MSG_SIZE];
         snprintf(what, sizeof what, "transfer function %s", o->tf);
@@ -987,9 +1058,10 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
 
     if (o->path) {
         msg[0] = '\0';
-        st = ec_io_read_path(o->path, NULL, &a->cams, &a->n_cams, msg, sizeof msg);
+        st = ec_io_read_path(o->path, &o->rd, &a->cams, &a->n_cams, msg,
+                             sizeof msg);
         if (st != EC_OK) {
-            if (a->cams) ec_io_free(NULL, a->cams);
+            if (a->cams) ec_io_free(&o->rd, a->cams);
             a->cams = NULL;
             ec_tf_destroy(tf);
             return io_fail("reading camera path", o->path, st, msg);
@@ -1040,6 +1112,94 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
     st = ec_render_set_tf(a->r, tf);
     ec_tf_destroy(tf);
     if (st != EC_OK) return render_fail(a, "ec_render_set_tf", st);
+    return 0;
+}
+
+/* The camera of frame f of n_frames; *idx its path camera (-1: none). */
+static void frame_camera(const app *a, int32_t f, int32_t n_frames,
+                         ec_camera *cam, int32_t *idx)
+{
+    const options *o = &a->o;
+    if (o->path != NULL) {
+        const float *c;
+        if (n_frames == 1)
+            *idx = 0;
+        else
+            *idx = (int32_t)(((int64_t)f * (a->n_cams - 1) +
+                              (n_frames - 1) / 2) / (n_frames - 1));
+        c = a->cams + 9 * (size_t)*idx;
+        memcpy(cam->eye, c, 3 * sizeof(float));
+        memcpy(cam->forward, c + 3, 3 * sizeof(float));
+        memcpy(cam->up, c + 6, 3 * sizeof(float));
+    } else {
+        memcpy(cam->eye, o->eye, sizeof cam->eye);
+        memcpy(cam->forward, o->dir, sizeof cam->forward);
+        memcpy(cam->up, o->up, sizeof cam->up);
+        *idx = -1;
+    }
+    cam->fov_deg = o->fov;
+}
+
+/* 0 if the file can be written: it exists and is writable, or its
+ * directory is. */
+static int writable(const char *name)
+{
+    const char *slash = strrchr(name, '/');
+    char dir[4096];
+    if (access(name, F_OK) == 0) return access(name, W_OK);
+    if (slash == NULL) return access(".", W_OK | X_OK);
+    if ((size_t)(slash - name) + 2 > sizeof dir) return -1;
+    memcpy(dir, name, (size_t)(slash - name) + 1);
+    dir[slash - name + 1] = '\0';
+    return access(dir, W_OK | X_OK);
+}
+
+/* Everything a fly-through needs, checked before its first frame: every
+ * camera with the settings (and the compared settings), and every output
+ * file name of every frame. */
+static int preflight(app *a, int32_t n_frames, const ec_settings *set,
+                     const ec_settings *cmp_set)
+{
+    const options *o = &a->o;
+    int fly = o->path != NULL;
+    int32_t f;
+    for (f = 0; f < n_frames; f++) {
+        ec_camera cam;
+        int32_t idx, k;
+        ec_status st;
+        frame_camera(a, f, n_frames, &cam, &idx);
+        st = ec_render_check(a->r, &cam, set);
+        if (st == EC_OK && o->have_compare)
+            st = ec_render_check(a->r, &cam, cmp_set);
+        if (st != EC_OK) {
+            char what[128];
+            if (fly)
+                snprintf(what, sizeof what, "camera %" PRId32 " of %s (frame %"
+                         PRId32 "), checked before the first frame", idx + 1,
+                         o->path, f);
+            else
+                snprintf(what, sizeof what, "camera");
+            return render_fail(a, what, st);
+        }
+        for (k = 0; k < 3; k++) {
+            const char *base = k == 0 ? o->out : k == 1 ? o->depth : o->levels;
+            char *name;
+            int bad;
+            if (base == NULL) continue;
+            name = k == 2 ? make_level_name(base, fly ? f : -1, 0)
+                          : make_name(base, fly ? f : -1, NULL);
+            if (name == NULL) {
+                fail_msg("out of memory");
+                return EXIT_RUNTIME;
+            }
+            bad = writable(name) != 0;
+            if (bad)
+                fail_msg("cannot write %s (checked before the first frame): "
+                         "%s", name, strerror(errno));
+            free(name);
+            if (bad) return EXIT_RUNTIME;
+        }
+    }
     return 0;
 }
 
@@ -1107,6 +1267,8 @@ static int run(app *a)
     cmp_set = set;
     if (o->have_compare) cmp_set.method = o->compare;
     if (o->cmp_gradient >= 0) cmp_set.gradient = o->cmp_gradient;
+    rc = preflight(a, n_frames, &set, &cmp_set);
+    if (rc) return rc;
 
     for (f = 0; f < n_frames; f++) {
         frame_result *fr = &a->fr[f];
@@ -1116,26 +1278,7 @@ static int run(app *a)
         const float *rgba, *z, *s;
         char what[64];
 
-        if (fly) {
-            int32_t idx;
-            const float *c;
-            if (n_frames == 1)
-                idx = 0;
-            else
-                idx = (int32_t)(((int64_t)f * (a->n_cams - 1) +
-                                 (n_frames - 1) / 2) / (n_frames - 1));
-            c = a->cams + 9 * (size_t)idx;
-            memcpy(cam.eye, c, 3 * sizeof(float));
-            memcpy(cam.forward, c + 3, 3 * sizeof(float));
-            memcpy(cam.up, c + 6, 3 * sizeof(float));
-            fr->camera = idx;
-        } else {
-            memcpy(cam.eye, o->eye, sizeof cam.eye);
-            memcpy(cam.forward, o->dir, sizeof cam.forward);
-            memcpy(cam.up, o->up, sizeof cam.up);
-            fr->camera = -1;
-        }
-        cam.fov_deg = o->fov;
+        frame_camera(a, f, n_frames, &cam, &fr->camera);
         if (fly)
             snprintf(what, sizeof what, "frame %" PRId32 " (camera %" PRId32
                      ")", f, fr->camera);

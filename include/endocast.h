@@ -492,6 +492,13 @@ EC_API ec_status ec_render_run(ec_render *r, const ec_camera *cam,
                                const ec_settings *settings, ec_level_fn fn,
                                void *user, ec_frame_stats *stats);
 
+/* Checks a camera and settings exactly as ec_render_run does before it
+ * renders, and renders nothing: the status (and message) that
+ * ec_render_run would return for them, except EC_ENOTF. For a whole
+ * fly-through checked before its first frame. Allocates nothing. */
+EC_API ec_status ec_render_check(ec_render *r, const ec_camera *cam,
+                                 const ec_settings *settings);
+
 /* The renderer's output buffer for one EC_OUT_* bit (row-major, y = 0 the
  * top row), or NULL if not requested. Valid until the next run or destroy. */
 EC_API const float *ec_render_output(const ec_render *r, uint32_t which);

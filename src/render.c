@@ -939,6 +939,21 @@ static void collect(ec_render *r, ec_level_stats *ls)
     }
 }
 
+/* The settings as ec_render_run reads them (NULL: defaults). */
+static ec_status copy_settings(ec_render *r, const ec_settings *settings,
+                               ec_settings *st)
+{
+    ec_settings_init(st);
+    if (settings) {
+        size_t n = settings->struct_size;
+        if (n < sizeof(size_t))
+            return R_FAIL(r, EC_EINVAL, "run: settings->struct_size not set");
+        ec_memcpy(st, settings, n < sizeof *st ? n : sizeof *st);
+        st->struct_size = sizeof *st;
+    }
+    return EC_OK;
+}
+
 static ec_status run_locked(ec_render *r, const ec_camera *cam,
                             const ec_settings *settings, ec_level_fn fn,
                             void *user, ec_frame_stats *stats)
@@ -954,14 +969,8 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
     if (!r->tf_raw) return R_FAIL(r, EC_ENOTF, "run: no transfer function set");
     if (stats && stats->struct_size < sizeof(size_t))
         return R_FAIL(r, EC_EINVAL, "run: stats->struct_size not set");
-    ec_settings_init(&st);
-    if (settings) {
-        size_t n = settings->struct_size;
-        if (n < sizeof(size_t))
-            return R_FAIL(r, EC_EINVAL, "run: settings->struct_size not set");
-        ec_memcpy(&st, settings, n < sizeof st ? n : sizeof st);
-        st.struct_size = sizeof st;
-    }
+    s = copy_settings(r, settings, &st);
+    if (s != EC_OK) return s;
     fpu = ec__fpu_enter();
     s = setup_frame(r, cam, &st);
     if (s != EC_OK) {
@@ -1066,6 +1075,26 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
         ec_memcpy(stats, &fs, n);
         stats->struct_size = n;
     }
+    return s;
+}
+
+ec_status ec_render_check(ec_render *r, const ec_camera *cam,
+                          const ec_settings *settings)
+{
+    ec_settings st;
+    ec__camera c;
+    const char *why;
+    ec_status s;
+    if (!r) return EC_EINVAL;
+    if (!ec__flag_try(&r->busy)) return busy_fail(r, "run");
+    if (!cam) s = R_FAIL(r, EC_EINVAL, "run: camera is NULL");
+    else s = copy_settings(r, settings, &st);
+    if (s == EC_OK) {
+        s = ec__camera_setup(&c, cam, r->w, r->h, &why);
+        if (s != EC_OK) s = R_FAIL(r, s, "%s", why);
+    }
+    if (s == EC_OK) s = validate_settings(r, &st, &c);
+    ec__flag_clear(&r->busy);
     return s;
 }
 

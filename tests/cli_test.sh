@@ -409,4 +409,69 @@ fails "unknown option" 2 "$R" --volume "$V" --tf "$TF" --bogus 1
 fails "missing value" 2 "$R" --volume "$V" --tf "$TF" --size
 fails "stray argument" 2 "$R" --volume "$V" --tf "$TF" extra
 
+# --- reader limits, whole-path checks -----------------------------------
+# (the phantom is well below the defaults; each limit just below it fails
+# before any frame, and 0 lifts a limit)
+dims=$(sed -n 's/^sizes: *//p' "$V" | head -n 1)
+nxv=${dims%% *}
+fails "--max-dim below the volume" 1 "$R" $BASE --max-dim $((nxv - 1))
+grep -q 'max_dim' "$T/err" || bad "--max-dim message: $(cat "$T/err")"
+fails "--max-bytes 1K" 1 "$R" $BASE --max-bytes 1K
+grep -q 'max_bytes' "$T/err" || bad "--max-bytes message: $(cat "$T/err")"
+fails "--max-voxels 1000" 1 "$R" $BASE --max-voxels 1000
+fails "--max-records 3" 1 "$R" $BASE --path "$PATHF" --max-records 3
+grep -q 'max_records' "$T/err" || bad "--max-records message"
+run "--max-bytes 0 --max-dim 0 (no limits)" "$R" $BASE --max-bytes 0 \
+    --max-dim 0 --max-voxels 0 --max-ratio 0 --out "$T/nolim.png"
+fails "--max-bytes 1X" 2 "$R" $BASE --max-bytes 1X
+fails "--max-ratio -1" 2 "$R" $BASE --max-ratio -1
+fails "--max-render-bytes 64K" 1 "$R" $BASE --max-render-bytes 64K
+grep -q 'max_render_bytes' "$T/err" || bad "--max-render-bytes message"
+run "--max-render-bytes 64M" "$R" $BASE --max-render-bytes 64M
+
+# A detached header naming a file outside its directory: refused, unless
+# --any-data-file.
+mkdir -p "$T/hdr"
+hsize=$(awk '/^$/ { print NR; exit }' "$V")
+{ sed -n "1,$((hsize - 1))p" "$V" | grep -v '^encoding:'; echo "encoding: raw"; \
+  echo "data file: ../bronchus.rawdata"; } >"$T/hdr/det.nhdr"
+enc=$(sed -n 's/^encoding: *//p' "$V" | head -n 1)
+if [ "$enc" = raw ]; then
+    tail -c +$(($(sed -n "1,${hsize}p" "$V" | wc -c) + 1)) "$V" \
+        >"$T/bronchus.rawdata"
+    fails "detached data file outside the header's directory" 1 "$R" \
+        --volume "$T/hdr/det.nhdr" --tf "$TF" --size 48x40
+    grep -q 'outside' "$T/err" || bad "data file message: $(cat "$T/err")"
+    run "--any-data-file" "$R" --volume "$T/hdr/det.nhdr" --tf "$TF" \
+        --size 48x40 --any-data-file --out "$T/det.png"
+    # shellcheck disable=SC2086
+    run "attached, same frame" "$R" $BASE --out "$T/att.png"
+    cmp -s "$T/det.png" "$T/att.png" || bad "detached and attached differ"
+else
+    skip=$((skip + 1))
+    echo "cli: detached data-file checks skipped (phantom encoding $enc)"
+fi
+
+# A bad camera on line 3 of a path: nothing is rendered or written.
+awk 'NR == 3 { print "0 0 0 0 0 0 0 1 0"; next } { print }' "$PATHF" \
+    >"$T/badcam.path"
+rm -f "$T"/bc_*.png
+fails "bad camera on line 3" 1 "$R" $BASE --path "$T/badcam.path" \
+    --frames 3 --out "$T/bc.png"
+grep -q 'checked before the first frame' "$T/err" ||
+    bad "bad camera message: $(cat "$T/err")"
+if ls "$T"/bc_*.png >/dev/null 2>&1; then
+    bad "frames written before a bad camera was found"
+else
+    ok "no frame written before the bad camera"
+fi
+# An output directory that does not exist: refused before the first frame.
+fails "unwritable output" 1 "$R" $BASE --path "$PATHF" --frames 2 \
+    --out "$T/nodir/x.png" --depth "$T/d.png"
+if ls "$T"/d_*.png >/dev/null 2>&1; then
+    bad "depth written before the unwritable --out was found"
+else
+    ok "nothing written before the unwritable output"
+fi
+
 finish
