@@ -44,8 +44,16 @@ double ec__now_ms(void)
 
 static const char *const isa_names[] = {"auto", "scalar", "sse41", "avx2"};
 
+/* EC_ISA_MAX (a build option, e.g. -DEC_ISA_MAX=2 for SSE4.1) caps the
+ * instruction sets this build reports and selects: the sanitizer suite
+ * runs once with the SSE4.1 kernels as the best ones. */
+#ifndef EC_ISA_MAX
+#define EC_ISA_MAX EC_ISA_AVX2
+#endif
+
 int32_t ec_isa_supported(int32_t isa)
 {
+    if (isa > EC_ISA_MAX) return 0;
     switch (isa) {
     case EC_ISA_AUTO:
     case EC_ISA_SCALAR:
