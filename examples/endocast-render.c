@@ -30,6 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "endocast.h"
@@ -74,7 +75,10 @@ static void print_usage(FILE *fp)
 "\n"
 "Input\n"
 "  --volume FILE       .nrrd / .nhdr volume, or .raw (then --dims and --type\n"
-"                      are required; any other name with --dims is read raw)\n"
+"                      are required; any other name with --dims is read raw),\n"
+"                      or a directory: one DICOM series (builds with GDCM)\n"
+"  --series UID        the DICOM series to read when the directory holds\n"
+"                      several (its SeriesInstanceUID)\n"
 "  --dims NX,NY,NZ     raw volume size (voxels, x fastest, little endian)\n"
 "  --type T            raw voxel type: u8 | u16 | i16 | f32\n"
 "  --spacing SX,SY,SZ  raw voxel spacing in mm (default 1,1,1; origin 0)\n"
@@ -169,6 +173,8 @@ static void print_usage(FILE *fp)
 
 typedef struct options {
     const char *volume, *tf, *path, *out, *depth, *levels, *stats;
+    const char *series;     /* DICOM SeriesInstanceUID, or NULL */
+    int volume_is_dir;
     int have_dims, have_type, have_spacing;
     int32_t dims[3];
     int32_t type;
@@ -401,6 +407,9 @@ static int parse_args(int argc, char **argv, options *o)
         if (!strcmp(name, "--volume")) {
             if (!*val) return usage_error("--volume: empty file name");
             o->volume = val;
+        } else if (!strcmp(name, "--series")) {
+            if (!*val) return usage_error("--series: empty UID");
+            o->series = val;
         } else if (!strcmp(name, "--tf")) {
             if (!*val) return usage_error("--tf: empty file name");
             o->tf = val;
@@ -588,7 +597,18 @@ static int parse_args(int argc, char **argv, options *o)
                            "--depth FILE.png (not --out or --levels)");
     if (o->only == ONLY_ALPHA && o->out_fmt == FMT_EXR)
         return usage_error("--only alpha writes a grey PNG, not EXR");
-    if (!ends_with(o->volume, ".nrrd") && !ends_with(o->volume, ".nhdr")) {
+    {
+        struct stat sb;
+        o->volume_is_dir = stat(o->volume, &sb) == 0 && S_ISDIR(sb.st_mode);
+    }
+    if (o->series && !o->volume_is_dir)
+        return usage_error("--series is for a DICOM directory; '%s' is not "
+                           "a directory", o->volume);
+    if (o->volume_is_dir) {
+        if (o->have_dims || o->have_type || o->have_spacing)
+            return usage_error("--dims/--type/--spacing are for raw volumes; "
+                               "'%s' is a DICOM directory", o->volume);
+    } else if (!ends_with(o->volume, ".nrrd") && !ends_with(o->volume, ".nhdr")) {
         if (!o->have_dims || !o->have_type)
             return usage_error("raw volume '%s' needs --dims and --type (or "
                                "use a .nrrd/.nhdr file)", o->volume);
@@ -1015,7 +1035,10 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
     }
 
     memset(&iov, 0, sizeof iov);
-    if (ends_with(o->volume, ".nrrd") || ends_with(o->volume, ".nhdr"))
+    if (o->volume_is_dir)
+        st = ec_io_read_dicom(o->volume, &o->rd, o->series, &iov, msg,
+                              sizeof msg);
+    else if (ends_with(o->volume, ".nrrd") || ends_with(o->volume, ".nhdr"))
         st = ec_io_read_nrrd(o->volume, &o->rd, &iov, msg, sizeof msg);
     else
         st = ec_io_read_raw(o->volume, &o->rd, o->dims, o->type, o->spacing,
@@ -1488,10 +1511,11 @@ int main(int argc, char **argv)
     }
     if (rc == PARSE_VERSION) {
         uint32_t feat = ec_io_features();
-        printf(PROG " %s (png %s, exr %s, gzip %s)\n", ec_version_string(),
-               (feat & EC_IO_PNG) ? "on" : "off",
+        printf(PROG " %s (png %s, exr %s, gzip %s, dicom %s)\n",
+               ec_version_string(), (feat & EC_IO_PNG) ? "on" : "off",
                (feat & EC_IO_EXR) ? "on" : "off",
-               (feat & EC_IO_GZIP) ? "on" : "off");
+               (feat & EC_IO_GZIP) ? "on" : "off",
+               (feat & EC_IO_DICOM) ? "on" : "off");
         return 0;
     }
     if (rc != PARSE_OK) return rc;

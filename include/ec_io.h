@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * endocast optional I/O: PNG and OpenEXR writers, NRRD/raw volume reader,
- * transfer-function and camera-path text readers.
+ * endocast optional I/O: PNG and OpenEXR writers, NRRD/raw and DICOM
+ * series volume readers, transfer-function and camera-path text readers.
  *
  * This part is separate from the core library: the core never includes
  * png.h, openexr.h or zlib.h. Writers that were not built (WITH_PNG=0,
@@ -25,7 +25,8 @@ extern "C" {
 enum {
     EC_IO_PNG = 1u << 0,  /* libpng writer built in */
     EC_IO_EXR = 1u << 1,  /* OpenEXR (OpenEXRCore C API) writer built in */
-    EC_IO_GZIP = 1u << 2  /* zlib: gzip-encoded NRRD readable */
+    EC_IO_GZIP = 1u << 2, /* zlib: gzip-encoded NRRD readable */
+    EC_IO_DICOM = 1u << 3 /* GDCM: DICOM series readable */
 };
 
 /* EC_IO_* mask of what this build has. */
@@ -122,6 +123,29 @@ EC_API ec_status ec_io_read_raw(const char *path,
                                 const int32_t dims[3], int32_t type,
                                 const float spacing[3], ec_io_volume *out,
                                 char *msg, size_t msg_size);
+
+/* Reads one DICOM series from the directory dir (WITH_DICOM builds, on
+ * GDCM; otherwise EC_EUNSUPPORTED). Files that are not DICOM images are
+ * ignored. The series is series_uid (its SeriesInstanceUID), or, when that
+ * is NULL or "", the only one in dir (several: EC_EINVAL naming them).
+ * Slices are sorted by ImagePositionPatient along the slice normal (file
+ * names and instance numbers are not used); the z spacing comes from the
+ * positions (not SliceThickness); PixelSpacing is (row, column), i.e.
+ * spacing[1], spacing[0]; stored values are rescaled (RescaleSlope,
+ * RescaleIntercept, per slice) to int16 when every result is an exact
+ * int16, float32 otherwise; origin and axes are LPS as DICOM gives them,
+ * with rows or columns that run along -x or -y flipped like negative NRRD
+ * directions. Refused: a single slice (EC_EFORMAT), uneven spacing or a
+ * missing slice (EC_EFORMAT), two slices at one position, mixed
+ * orientations or sizes (EC_EFORMAT), non-axial, oblique or tilted
+ * series (EC_EUNSUPPORTED), colour, multi-frame or compressed images
+ * GDCM cannot decode (EC_EUNSUPPORTED). opt's limits apply before the
+ * volume is allocated. GDCM's own warnings follow its gdcm::Trace
+ * settings, which belong to the application. */
+EC_API ec_status ec_io_read_dicom(const char *dir,
+                                  const ec_io_read_options *opt,
+                                  const char *series_uid, ec_io_volume *out,
+                                  char *msg, size_t msg_size);
 
 /* Frees v->data with v->allocator and zeroes *v; NULL is accepted. */
 EC_API void ec_io_volume_free(ec_io_volume *v);

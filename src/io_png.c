@@ -42,6 +42,9 @@ uint32_t ec_io_features(void)
 #if defined(EC_WITH_ZLIB) && EC_WITH_ZLIB
     f |= EC_IO_GZIP;
 #endif
+#if defined(EC_WITH_DICOM) && EC_WITH_DICOM
+    f |= EC_IO_DICOM;
+#endif
     return f;
 }
 

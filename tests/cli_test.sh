@@ -474,4 +474,20 @@ else
     ok "nothing written before the unwritable output"
 fi
 
+# --- DICOM directory ------------------------------------------------------
+DCM="${EC_DATA_DIR:-../shared/data}/chest_ct_dicom"
+"$R" --version >"$T/ver" 2>&1
+if grep -q 'dicom on' "$T/ver" && [ -d "$DCM" ]; then
+    run "DICOM directory" "$R" --volume "$DCM" --tf "$TF" --size 32x24 \
+        --eye=-11.7,67.4,45.5 --dir 0,0,-1 --out "$T/dcm.png"
+    is_png "$T/dcm.png" || bad "DICOM frame PNG"
+    fails "--series not in the directory" 1 "$R" --volume "$DCM" --tf "$TF" \
+        --series 1.2.3 --size 32x24
+    grep -q 'no series 1.2.3' "$T/err" || bad "--series message: $(cat "$T/err")"
+else
+    skip=$((skip + 1))
+    echo "cli: DICOM checks skipped (no DICOM reader in this build, or $DCM absent)"
+fi
+fails "--series with a file" 2 "$R" $BASE --series 1.2.3
+
 finish

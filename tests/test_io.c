@@ -176,7 +176,20 @@ static void test_features(void **state)
 {
     uint32_t f = ec_io_features();
     (void)state;
-    assert_int_equal(f & ~(uint32_t)(EC_IO_PNG | EC_IO_EXR | EC_IO_GZIP), 0);
+    assert_int_equal(f & ~(uint32_t)(EC_IO_PNG | EC_IO_EXR | EC_IO_GZIP |
+                                     EC_IO_DICOM),
+                     0);
+#if defined(EC_WITH_DICOM)
+    assert_int_equal((f & EC_IO_DICOM) != 0, EC_WITH_DICOM);
+#endif
+    if (!(f & EC_IO_DICOM)) {
+        /* without GDCM the reader says how to get it */
+        ec_io_volume v;
+        char msg[256] = "";
+        assert_int_equal(ec_io_read_dicom(".", NULL, NULL, &v, msg, sizeof msg),
+                         EC_EUNSUPPORTED);
+        assert_non_null(strstr(msg, "GDCM"));
+    }
 }
 
 /* ---------------------------------------------------------------- NRRD */
