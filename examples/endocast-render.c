@@ -104,10 +104,12 @@ static void print_usage(FILE *fp)
 "  --fov DEG           vertical field of view, in (0, 180); default 90\n"
 "  --path FILE         camera path \"x y z dx dy dz ux uy uz\" per line; its\n"
 "                      cameras override --eye/--dir/--up\n"
-"  --frames N          with --path: render N frames sampled evenly along the\n"
-"                      path (first and last camera included); default: every\n"
-"                      camera. N larger than the number of cameras is an\n"
-"                      error (exit 1), it is not clamped\n"
+"  --frames N          with --path: render N frames along the path (first\n"
+"                      and last camera included); default: every camera.\n"
+"                      Up to the number of cameras, cameras picked evenly;\n"
+"                      more frames interpolate: a centripetal Catmull-Rom\n"
+"                      spline through the eyes at constant speed, forward\n"
+"                      and up slerped\n"
 "\n"
 "Rendering\n"
 "  --size WxH          image size (default 256x256)\n"
@@ -962,6 +964,7 @@ typedef struct app {
     ec_pyramid *pyr;
     ec_render *r;
     float *cams;
+    float *fcams;         /* the cameras of the frames (ec_io_path_frames) */
     int32_t n_cams;
     ec_frame_stats *runs;
     frame_result *fr;
@@ -979,6 +982,7 @@ static void app_free(app *a)
     ec_volume_destroy(a->vol);
     ec_ctx_destroy(a->ctx);
     if (a->cams) ec_io_free(&a->o.rd, a->cams);
+    if (a->fcams) ec_io_free(&a->o.rd, a->fcams);
     free(a->runs);
     free(a->fr);
     free(a->tmp);
@@ -1094,11 +1098,13 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
             fail_msg("camera path %s has no cameras", o->path);
             return EXIT_RUNTIME;
         }
-        if (o->frames > a->n_cams) {
+        msg[0] = '\0';
+        st = ec_io_path_frames(a->cams, a->n_cams,
+                               o->frames > 0 ? o->frames : a->n_cams, &o->rd,
+                               &a->fcams, msg, sizeof msg);
+        if (st != EC_OK) {
             ec_tf_destroy(tf);
-            fail_msg("--frames %" PRId32 " exceeds the %" PRId32
-                     " cameras of %s", o->frames, a->n_cams, o->path);
-            return EXIT_RUNTIME;
+            return io_fail("interpolating camera path", o->path, st, msg);
         }
     }
     t1 = now_ms();
@@ -1144,13 +1150,16 @@ static void frame_camera(const app *a, int32_t f, int32_t n_frames,
 {
     const options *o = &a->o;
     if (o->path != NULL) {
-        const float *c;
-        if (n_frames == 1)
+        /* ec_io_path_frames: cameras picked from the file up to its
+         * number of cameras, interpolated beyond */
+        const float *c = a->fcams + 9 * (size_t)f;
+        if (n_frames > a->n_cams)
+            *idx = -1;
+        else if (n_frames == 1)
             *idx = 0;
         else
             *idx = (int32_t)(((int64_t)f * (a->n_cams - 1) +
                               (n_frames - 1) / 2) / (n_frames - 1));
-        c = a->cams + 9 * (size_t)*idx;
         memcpy(cam->eye, c, 3 * sizeof(float));
         memcpy(cam->forward, c + 3, 3 * sizeof(float));
         memcpy(cam->up, c + 6, 3 * sizeof(float));

@@ -170,6 +170,21 @@ EC_API ec_status ec_io_read_path(const char *path,
                                  const ec_io_read_options *opt, float **cams,
                                  int32_t *n, char *msg, size_t msg_size);
 
+/* The frames cameras of a fly-through along the n cameras of a path
+ * (cams: 9 floats a camera as ec_io_read_path returns them) into *out
+ * (9 floats a frame, from opt's allocator; free with ec_io_free). With
+ * frames <= n, frame f is camera round(f (n-1) / (frames-1)): the first
+ * and the last included, evenly picked. With more frames than cameras the
+ * eyes follow a centripetal Catmull-Rom spline through the cameras' eyes
+ * (the ends mirrored), at constant speed along its arc, and forward/up
+ * are slerped between the cameras of each span; the first and last frames
+ * are the first and last cameras. EC_EINVAL for a camera whose up is
+ * parallel to its forward (when interpolating). */
+EC_API ec_status ec_io_path_frames(const float *cams, int32_t n,
+                                   int32_t frames,
+                                   const ec_io_read_options *opt,
+                                   float **out, char *msg, size_t msg_size);
+
 /* Frees memory returned by ec_io_read_tf / ec_io_read_path, given the
  * options (or NULL) that read it. */
 EC_API void ec_io_free(const ec_io_read_options *opt, void *p);

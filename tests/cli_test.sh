@@ -353,8 +353,18 @@ fails "unsorted TF" 1 "$R" --volume "$V" --tf "$T/unsorted.tf"
 fails "one-node TF" 1 "$R" --volume "$V" --tf "$T/one.tf"
 fails "missing path file" 1 "$R" --volume "$V" --tf "$TF" --path "$T/nope"
 fails "empty path" 1 "$R" --volume "$V" --tf "$TF" --path "$T/empty.path"
-fails "--frames beyond the path" 1 "$R" --volume "$V" --tf "$TF" \
-    --path "$PATHF" --frames $((ncams + 1))
+# More frames than cameras interpolate; the first and last frames are the
+# path's first and last cameras.
+if run "--frames beyond the path" "$R" $BASE --path "$PATHF" \
+    --frames $((2 * ncams + 1)) --stats "$T/interp.json"; then
+    python3 -c '
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert len(d["frames"]) == int(sys.argv[2]), len(d["frames"])
+assert all(f["camera"] == -1 for f in d["frames"])' "$T/interp.json" \
+        $((2 * ncams + 1)) 2>"$T/err" && ok "interpolated frames in --stats" ||
+        bad "interpolated frames in --stats"
+fi
 fails "unwritable --out" 1 "$R" --volume "$V" --tf "$TF" --size 8x8 \
     --out "$T/no/such/dir/x.png"
 fails "parallel --dir/--up" 1 "$R" --volume "$V" --tf "$TF" --size 8x8 \

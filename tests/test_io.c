@@ -1591,6 +1591,112 @@ static void test_nrrd_data_file_rule(void **state)
     rmdir(sub);
 }
 
+
+/* ec_io_path_frames: picking up to n frames, the spline beyond. */
+static void set_cam(float *c, float x, float y, float z, float fx, float fy,
+                    float fz)
+{
+    c[0] = x; c[1] = y; c[2] = z;
+    c[3] = fx; c[4] = fy; c[5] = fz;
+    c[6] = 0.0f; c[7] = 1.0f; c[8] = 0.0f;
+}
+
+static double dist3f(const float *a, const float *b)
+{
+    double d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+    return sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+}
+
+static void test_path_frames(void **state)
+{
+    float cams[5 * 9], *fr = NULL;
+    const float zs[5] = {0.0f, 1.0f, 5.0f, 6.0f, 20.0f};
+    int32_t i, f;
+    (void)state;
+    /* a straight path with uneven camera spacing */
+    for (i = 0; i < 5; i++) set_cam(cams + 9 * i, 0, 0, zs[i], 0, 0, 1);
+
+    /* up to n frames: cameras picked as before */
+    assert_int_equal(ec_io_path_frames(cams, 5, 3, NULL, &fr, g_msg,
+                                       sizeof g_msg), EC_OK);
+    assert_memory_equal(fr, cams, 9 * sizeof(float));
+    assert_memory_equal(fr + 9, cams + 18, 9 * sizeof(float));
+    assert_memory_equal(fr + 18, cams + 36, 9 * sizeof(float));
+    ec_io_free(NULL, fr);
+
+    /* more: evenly spaced along the line, looking along it */
+    assert_int_equal(ec_io_path_frames(cams, 5, 41, NULL, &fr, g_msg,
+                                       sizeof g_msg), EC_OK);
+    assert_memory_equal(fr, cams, 9 * sizeof(float));
+    assert_memory_equal(fr + 40 * 9, cams + 36, 9 * sizeof(float));
+    for (f = 0; f < 41; f++) {
+        const float *c = fr + 9 * f;
+        assert_true(fabsf(c[0]) < 1e-5f && fabsf(c[1]) < 1e-5f);
+        assert_true(fabsf(c[5] - 1.0f) < 1e-5f && fabsf(c[7] - 1.0f) < 1e-5f);
+        if (f > 0) {
+            double d = dist3f(c, c - 9);
+            if (fabs(d - 0.5) > 0.5e-3) /* 20 mm over 40 steps */
+                fail_msg("frame %d: step %g mm, 0.5 expected", (int)f, d);
+        }
+    }
+    ec_io_free(NULL, fr);
+
+    /* a bent path: the spline passes through every camera */
+    set_cam(cams + 0, 0, 0, 0, 0, 0, 1);
+    set_cam(cams + 9, 0, 0, 10, 1, 0, 1);
+    set_cam(cams + 18, 10, 0, 12, 1, 0, 0);
+    set_cam(cams + 27, 20, 3, 12, 1, 0.2f, 0);
+    set_cam(cams + 36, 25, 10, 14, 0, 1, 0.3f);
+    cams[36 + 6] = 0.0f; cams[36 + 7] = 0.0f; cams[36 + 8] = 1.0f;
+    {
+        const int32_t nf = 2001;
+        double len = 0.0;
+        assert_int_equal(ec_io_path_frames(cams, 5, nf, NULL, &fr, g_msg,
+                                           sizeof g_msg), EC_OK);
+        for (f = 1; f < nf; f++) len += dist3f(fr + 9 * f, fr + 9 * (f - 1));
+        for (i = 0; i < 5; i++) {
+            double best = 1e30;
+            for (f = 0; f < nf; f++) {
+                double d = dist3f(fr + 9 * f, cams + 9 * i);
+                if (d < best) best = d;
+            }
+            /* within half a frame step of the knot */
+            if (best > 0.5 * len / (nf - 1) + 1e-4)
+                fail_msg("camera %d: nearest frame %g mm away", (int)i, best);
+        }
+        /* unit forward, up orthogonal to it */
+        for (f = 0; f < nf; f += 100) {
+            const float *c = fr + 9 * f;
+            double fl = sqrt(c[3] * c[3] + c[4] * c[4] + c[5] * c[5]);
+            double ul = sqrt(c[6] * c[6] + c[7] * c[7] + c[8] * c[8]);
+            double d = c[3] * c[6] + c[4] * c[7] + c[5] * c[8];
+            if (f == 0 || f == nf - 1) continue; /* the cameras as given */
+            assert_true(fabs(fl - 1.0) < 1e-5 && fabs(ul - 1.0) < 1e-5);
+            assert_true(fabs(d) < 1e-5);
+        }
+        ec_io_free(NULL, fr);
+    }
+
+    /* two cameras turning by 90 degrees: halfway looks halfway */
+    set_cam(cams + 0, 0, 0, 0, 0, 0, 1);
+    set_cam(cams + 9, 0, 0, 10, 1, 0, 0);
+    assert_int_equal(ec_io_path_frames(cams, 2, 3, NULL, &fr, g_msg,
+                                       sizeof g_msg), EC_OK);
+    assert_true(fabsf(fr[9 + 2] - 5.0f) < 1e-4f);
+    assert_true(fabsf(fr[9 + 3] - 0.70710678f) < 1e-5f &&
+                fabsf(fr[9 + 5] - 0.70710678f) < 1e-5f);
+    ec_io_free(NULL, fr);
+
+    /* a camera whose up is parallel to its forward cannot be slerped */
+    set_cam(cams + 9, 0, 0, 10, 0, 1, 0);
+    assert_int_equal(ec_io_path_frames(cams, 2, 5, NULL, &fr, g_msg,
+                                       sizeof g_msg), EC_EINVAL);
+    assert_null(fr);
+    assert_non_null(strstr(g_msg, "camera 2"));
+    assert_int_equal(ec_io_path_frames(cams, 0, 5, NULL, &fr, g_msg,
+                                       sizeof g_msg), EC_EINVAL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1609,6 +1715,7 @@ int main(void)
         cmocka_unit_test(test_tf),
         cmocka_unit_test(test_path),
         cmocka_unit_test(test_reader_options),
+        cmocka_unit_test(test_path_frames),
         cmocka_unit_test(test_nrrd_data_file_rule),
 #if T_ZLIB
         cmocka_unit_test(test_gzip_bomb),
