@@ -1,7 +1,9 @@
 # endocast build. GNU make.
 #   make                 static + shared library, tools
 #   make check           build and run the cmocka test suite
-#   make sanitize        the test suite under ASan+UBSan, then TSan
+#   make sanitize        the test suite under ASan+UBSan (best ISA, then
+#                        SSE4.1 as the best), then TSan
+#   make valgrind        memcheck over the CLI and two test binaries
 #   make demo            phantoms + progressive fly-through of the bronchus
 #   make bench           benchmark suite (bench/run.sh): CSV, summary.md and
 #                        plots in bench/results; BENCH_QUICK=1 for a short run
@@ -11,12 +13,15 @@
 #   make bench-vtk       peer benchmark against VTK's CPU ray caster
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
-# Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 (default: detected),
+# Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 WITH_DICOM=0/1
+#          (default: detected),
 #          EC_THREADS=0 (no pthreads), WERROR=1, O= (build directory)
 
-MAJOR := 0
-MINOR := 1
-PATCH := 0
+# The version has one source: the header's EC_VERSION_* macros.
+ec_ver = $(shell sed -n 's/^\#define EC_VERSION_$(1) \([0-9][0-9]*\).*/\1/p' include/endocast.h)
+MAJOR := $(call ec_ver,MAJOR)
+MINOR := $(call ec_ver,MINOR)
+PATCH := $(call ec_ver,PATCH)
 VERSION := $(MAJOR).$(MINOR).$(PATCH)
 
 PREFIX ?= /usr/local
@@ -67,13 +72,30 @@ IO_PC += libpng
 endif
 ifeq ($(WITH_EXR),1)
 IO_CFLAGS += $(shell $(PKG_CONFIG) --cflags OpenEXR)
-IO_LIBS += -lOpenEXRCore-3_1
+# only OpenEXR's C library, under the name its pkg-config file gives
+EXR_PC_LIBS := $(shell $(PKG_CONFIG) --libs OpenEXR)
+EXR_CORE := $(filter -lOpenEXRCore%,$(EXR_PC_LIBS))
+IO_LIBS += $(filter -L%,$(EXR_PC_LIBS)) $(if $(EXR_CORE),$(EXR_CORE),$(EXR_PC_LIBS))
 IO_PC += OpenEXR
 endif
 ifeq ($(WITH_ZLIB),1)
 IO_CFLAGS += $(shell $(PKG_CONFIG) --cflags zlib)
 IO_LIBS += $(shell $(PKG_CONFIG) --libs zlib)
 IO_PC += zlib
+endif
+
+# DICOM series reader (src/io_dicom.cc, C++ on GDCM). GDCM ships CMake
+# files but no pkg-config file: found by a compile-and-link probe, once.
+GDCM_INC ?= $(firstword $(wildcard /usr/include/gdcm-3.* /usr/local/include/gdcm-3.*))
+GDCM_LIBS ?= -lgdcmMSFF -lgdcmDICT -lgdcmIOD -lgdcmDSED -lgdcmCommon
+ifeq ($(origin WITH_DICOM),undefined)
+WITH_DICOM := $(shell printf '\043include <gdcmImageReader.h>\n\043include <gdcmScanner.h>\nint main() { gdcm::ImageReader r; gdcm::Scanner s; return 0; }\n' | \
+    $(CXX) -x c++ $(if $(GDCM_INC),-I$(GDCM_INC)) - -o /dev/null $(GDCM_LIBS) >/dev/null 2>&1 && echo 1 || echo 0)
+endif
+IO_CFLAGS += -DEC_WITH_DICOM=$(WITH_DICOM)
+ifeq ($(WITH_DICOM),1)
+DICOM_CXXFLAGS := -std=c++11 $(if $(GDCM_INC),-I$(GDCM_INC))
+IO_LIBS += $(GDCM_LIBS) -lstdc++
 endif
 
 # SIMD kernels (src/simd/): x86 only; SIMD=0 builds the scalar path alone.
@@ -96,11 +118,17 @@ CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
             src/classify.c src/distance.c src/march.c src/corridor.c \
             src/render.c src/sched.c src/cpu.c src/simd/dispatch.c \
             $(SIMD_SRC)
-IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c
+IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c src/io_path.c
+ifeq ($(WITH_DICOM),1)
+IO_CXX_SRC := src/io_dicom.cc
+else
+IO_SRC += src/io_dicom_off.c
+IO_CXX_SRC :=
+endif
 LIB_SRC := $(CORE_SRC) $(IO_SRC)
 
-LIB_OBJ := $(LIB_SRC:%.c=$(O)/obj/%.o)
-PIC_OBJ := $(LIB_SRC:%.c=$(O)/pic/%.o)
+LIB_OBJ := $(LIB_SRC:%.c=$(O)/obj/%.o) $(IO_CXX_SRC:%.cc=$(O)/obj/%.o)
+PIC_OBJ := $(LIB_SRC:%.c=$(O)/pic/%.o) $(IO_CXX_SRC:%.cc=$(O)/pic/%.o)
 
 STATIC := $(O)/libendocast.a
 SHARED := $(O)/libendocast.so.$(VERSION)
@@ -113,9 +141,9 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
 
 .PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
-        gates nothreads nosimd headers fuzz \
+        gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
         demo bench bench-deps trade trade-deps deps install install-pc install-static install-shared \
-        install-includes uninstall clean features symbols
+        install-includes install-tools install-cmake install-check uninstall clean features symbols
 
 all: features lib examples
 
@@ -125,6 +153,7 @@ features:
 	@echo "endocast $(VERSION): PNG writer $(if $(filter 1,$(WITH_PNG)),on,OFF (libpng not found: apt-get install libpng-dev))," \
 	      "EXR writer $(if $(filter 1,$(WITH_EXR)),on,OFF (OpenEXR not found: apt-get install libopenexr-dev))," \
 	      "gzip NRRD $(if $(filter 1,$(WITH_ZLIB)),on,OFF (zlib not found: apt-get install zlib1g-dev))," \
+	      "DICOM $(if $(filter 1,$(WITH_DICOM)),on,OFF (GDCM not found: apt-get install libgdcm-dev))," \
 	      "threads $(if $(filter 1,$(EC_THREADS)),on,off)"
 
 $(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
@@ -134,6 +163,21 @@ $(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_intern
 $(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -fPIC -c $< -o $@
+
+CXXWARN := -Wall -Wextra -Wshadow
+ifeq ($(WERROR),1)
+CXXWARN += -Werror
+endif
+CXX_FLAGS = $(CXXWARN) $(OPT) -fvisibility=hidden -Iinclude -Isrc -DEC_BUILD \
+            $(DICOM_CXXFLAGS) $(IO_CFLAGS) $(CFLAGS)
+
+$(O)/obj/src/%.o: src/%.cc include/ec_io.h include/endocast.h src/io_internal.h
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXX_FLAGS) -c $< -o $@
+
+$(O)/pic/src/%.o: src/%.cc include/ec_io.h include/endocast.h src/io_internal.h
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXX_FLAGS) -fPIC -c $< -o $@
 
 # Only the kernel files get ISA flags (no -mfma: every path rounds alike).
 $(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
@@ -205,15 +249,38 @@ check-asan:
 	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all" \
 	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 check
 check-ubsan: check-asan
+# The same suite with the SSE4.1 kernels as the best ISA (EC_ISA_MAX caps
+# what the build reports), so ASan sees every kernel's loads.
+check-asan-sse41:
+	$(MAKE) O=$(O)-asan-sse41 $(SAN_COMMON) \
+	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all -DEC_ISA_MAX=2" \
+	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 \
+	    EC_LOSSLESS_CASES=$${EC_LOSSLESS_CASES:-1000} check
 check-tsan:
 	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
 	    LDFLAGS="-fsanitize=thread" EC_TSAN_ONLY=1 $(O)-tsan/tests/test_threads
 	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_threads
-sanitize: check-asan check-tsan
+sanitize: check-asan check-asan-sse41 check-tsan
+
+# valgrind memcheck (no sanitizer build): the CLI on a phantom fly-through
+# and two test binaries; any error or leak fails.
+VALGRIND := valgrind --error-exitcode=1 --leak-check=full \
+            --errors-for-leak-kinds=definite,indirect --quiet
+valgrind: $(O)/tests/test_api $(O)/tests/test_io $(TOOLS)
+	@command -v valgrind >/dev/null 2>&1 || { \
+	    echo "valgrind not found: apt-get install valgrind"; exit 1; }
+	$(VALGRIND) $(O)/tests/test_api
+	$(VALGRIND) $(O)/tests/test_io
+	@mkdir -p $(O)/vg
+	$(O)/endocast-phantom bronchus $(O)/vg --small >/dev/null
+	$(VALGRIND) $(O)/endocast-render --volume $(O)/vg/bronchus.nrrd \
+	    --tf $(O)/vg/bronchus.tf --path $(O)/vg/bronchus.path --frames 2 \
+	    --size 32x24 --out $(O)/vg/f.png --depth $(O)/vg/d.png --quiet
+	@echo "valgrind: memcheck clean"
 
 # Release gates: only ec_* exported; a no-threads build has no pthread
 # symbols; the public headers compile as C99 -pedantic and as C++.
-gates: symbols nothreads nosimd headers
+gates: symbols nothreads nosimd headers install-check
 
 # The portable build: SIMD kernels switched off, the whole suite must pass
 # (EC_LOSSLESS_CASES keeps it short; the default build runs the full set).
@@ -225,7 +292,7 @@ nosimd:
 	@echo "nosimd: SIMD=0 build passes the suite with the scalar path only"
 
 nothreads:
-	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 \
+	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 WITH_DICOM=0 \
 	    WERROR=$(WERROR) $(O)-nothreads/libendocast.a
 	@if nm $(O)-nothreads/libendocast.a | grep -q pthread_create; then \
 	    echo "nothreads: EC_THREADS=0 build references pthread_create"; exit 1; fi
@@ -243,15 +310,56 @@ symbols: $(SHARED)
 	    if [ -n "$$bad" ]; then echo "exported non-ec_ symbols: $$bad"; exit 1; fi; \
 	    echo "symbols: only ec_* exported"
 
-# libFuzzer run over the NRRD reader (clang): FUZZ_SECONDS=60 by default.
+# libFuzzer run over the NRRD reader and the other fuzz targets (clang):
+# every tests/fuzz/fuzz_NAME.c is one target, linked into
+# $(O)-fuzz/fuzz/fuzz_NAME against the library built once with the
+# fuzzer and sanitizer instrumentation by the object rules above (a
+# recursive make with O=$(O)-fuzz), so it always holds all of LIB_SRC.
+#   make fuzz-build              build every target
+#   make fuzz FUZZ_SECONDS=60    build, then run each target that long on
+#                                a working copy of tests/fuzz/corpus/NAME
+#                                in $(O)-fuzz/corpus/NAME (new inputs stay
+#                                there); fails if a target fails
+#   make fuzz-smoke              the same, 20 seconds a target (CI)
+#   make fuzz-deps               install clang and its libFuzzer runtime
+#                                where missing (root)
+#   FUZZ_TARGETS="fuzz_nrrd"     a subset; FUZZ_CC=clang-15 FUZZ_CXX=clang++-15
+#                                another clang
 FUZZ_SECONDS ?= 60
-fuzz:
-	@mkdir -p $(O)/fuzz
-	clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude -Isrc \
-	    $(IO_CFLAGS) tests/fuzz/fuzz_nrrd.c src/io_nrrd.c src/io_text.c \
-	    src/io_png.c src/io_exr.c -o $(O)/fuzz/fuzz_nrrd $(IO_LIBS) -lm
-	mkdir -p $(O)/fuzz/corpus && cp tests/fuzz/corpus/* $(O)/fuzz/corpus/
-	$(O)/fuzz/fuzz_nrrd -max_total_time=$(FUZZ_SECONDS) -max_len=4096 $(O)/fuzz/corpus
+FUZZ_CC ?= clang
+FUZZ_CXX ?= clang++
+FUZZ_O := $(O)-fuzz
+FUZZ_SAN := $(ASAN_FLAGS) -fno-sanitize-recover=all
+FUZZ_OPT := -O1 -g -fno-omit-frame-pointer
+FUZZ_SRC := $(wildcard tests/fuzz/fuzz_*.c)
+FUZZ_BINS := $(FUZZ_SRC:tests/fuzz/%.c=$(FUZZ_O)/fuzz/%)
+FUZZ_TARGETS ?= $(FUZZ_SRC:tests/fuzz/%.c=%)
+
+.PHONY: fuzz-build fuzz-smoke fuzz-deps fuzz-lib-force
+
+fuzz-build: $(FUZZ_BINS)
+
+# The sub-make decides what is stale; the targets relink only when the
+# archive changed.
+$(FUZZ_O)/libendocast.a: fuzz-lib-force
+	@$(MAKE) --no-print-directory O=$(FUZZ_O) CC=$(FUZZ_CC) CXX=$(FUZZ_CXX) \
+	    OPT="$(FUZZ_OPT)" CFLAGS="-fsanitize=fuzzer-no-link $(FUZZ_SAN)" \
+	    LDFLAGS= WERROR=$(WERROR) $@
+
+$(FUZZ_O)/fuzz/%: tests/fuzz/%.c $(wildcard tests/fuzz/*.h) $(FUZZ_O)/libendocast.a \
+                 include/endocast.h include/ec_io.h
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(WARN) $(FUZZ_OPT) -fsanitize=fuzzer $(FUZZ_SAN) -Iinclude \
+	    -o $@ $< $(FUZZ_O)/libendocast.a $(IO_LIBS) -lm -lpthread
+
+fuzz: fuzz-build
+	sh tests/fuzz/run.sh $(FUZZ_O) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+fuzz-smoke:
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=20
+
+fuzz-deps:
+	FUZZ_CC=$(FUZZ_CC) sh tests/fuzz/deps.sh
 
 bench: $(BENCHES) $(TOOLS)
 	CC="$(CC)" BENCH_CFLAGS="$(OPT) $(CFLAGS)" BENCH_QUICK="$(BENCH_QUICK)" \
@@ -290,7 +398,50 @@ bench-vtk: $(TOOLS)
 	sh bench/vtk_setup.sh $(O)
 	sh bench/vtk_peer.sh $(O)
 
-install: install-pc install-static install-shared install-includes
+install: install-pc install-cmake install-static install-shared \
+         install-includes install-tools
+
+install-tools: $(TOOLS)
+	install -d $(DESTDIR)$(BINDIR)
+	install -m 755 $(TOOLS) $(DESTDIR)$(BINDIR)
+
+# Libraries a static link needs besides libendocast.a: those without a
+# pkg-config file (GDCM, libstdc++ for the DICOM unit) are listed here,
+# the others come from Requires.private.
+PC_LIBS_PRIVATE := $(filter-out $(shell $(PKG_CONFIG) --libs $(IO_PC) 2>/dev/null),$(IO_LIBS)) $(CORE_LIBS)
+STATIC_LIBS := $(IO_LIBS) $(CORE_LIBS)
+CMAKEDIR ?= $(LIBDIR)/cmake/endocast
+install-cmake:
+	install -d $(DESTDIR)$(CMAKEDIR)
+	sed -e 's|@VERSION@|$(VERSION)|g' -e 's|@MAJOR@|$(MAJOR)|g' \
+	    -e 's|@MINOR@|$(MINOR)|g' -e 's|@STATIC_LIBS@|$(strip $(STATIC_LIBS))|g' \
+	    -e "s|@INCLUDE_FROM_LIBDIR@|$$(realpath -m --relative-to='$(LIBDIR)' '$(INCLUDEDIR)')|g" \
+	    src/endocastConfig.cmake.in > $(DESTDIR)$(CMAKEDIR)/endocastConfig.cmake
+	sed -e 's|@VERSION@|$(VERSION)|g' -e 's|@MAJOR@|$(MAJOR)|g' \
+	    -e 's|@MINOR@|$(MINOR)|g' \
+	    src/endocastConfigVersion.cmake.in > $(DESTDIR)$(CMAKEDIR)/endocastConfigVersion.cmake
+
+# Installs into a scratch DESTDIR and builds an outside program against it
+# four ways (pkg-config and CMake's find_package, shared and static), then
+# runs each.
+IC := $(abspath $(O))/install-check
+install-check: $(TOOLS) $(STATIC) $(SHARED)
+	rm -rf $(IC)
+	$(MAKE) --no-print-directory install DESTDIR=$(IC)/root PREFIX=/usr/local
+	PKG_CONFIG_PATH=$(IC)/root/usr/local/lib/pkgconfig PKG_CONFIG_SYSROOT_DIR=$(IC)/root \
+	    sh -c '$(CC) -std=c99 -o $(IC)/pc_shared tests/consumer/consumer.c $$($(PKG_CONFIG) --cflags --libs endocast) && \
+	           $(CC) -std=c99 -static-libgcc -o $(IC)/pc_static tests/consumer/consumer.c $$($(PKG_CONFIG) --cflags endocast) \
+	               $(IC)/root/usr/local/lib/libendocast.a $$($(PKG_CONFIG) --static --libs-only-other --libs-only-l endocast | sed "s/-lendocast//")'
+	LD_LIBRARY_PATH=$(IC)/root/usr/local/lib $(IC)/pc_shared
+	$(IC)/pc_static
+	@if command -v cmake >/dev/null 2>&1; then \
+	    cmake -S tests/consumer -B $(IC)/cmake -DCMAKE_PREFIX_PATH=$(IC)/root/usr/local \
+	        -DCMAKE_C_COMPILER=$(CC) >$(IC)/cmake.log 2>&1 && \
+	    cmake --build $(IC)/cmake >>$(IC)/cmake.log 2>&1 || { cat $(IC)/cmake.log; exit 1; }; \
+	    LD_LIBRARY_PATH=$(IC)/root/usr/local/lib $(IC)/cmake/consumer_shared && \
+	    $(IC)/cmake/consumer_static; \
+	else echo "install-check: cmake not found (apt-get install cmake): CMake consumer skipped"; fi
+	@echo "install-check: pkg-config and CMake consumers, shared and static, built and ran"
 
 install-includes:
 	install -d $(DESTDIR)$(INCLUDEDIR)
@@ -308,14 +459,16 @@ install-shared: $(SHARED)
 
 install-pc:
 	install -d $(DESTDIR)$(PKGCONFIGDIR)
-	printf 'prefix=%s\nlibdir=%s\nincludedir=%s\n\nName: endocast\nDescription: lossless progressive volume ray casting for virtual endoscopy\nVersion: %s\nLibs: -L$${libdir} -lendocast\nLibs.private: -lpthread -lm\nRequires.private: %s\nCflags: -I$${includedir}\n' \
-	    '$(PREFIX)' '$(LIBDIR)' '$(INCLUDEDIR)' '$(VERSION)' '$(IO_PC)' \
+	printf 'prefix=%s\nlibdir=%s\nincludedir=%s\n\nName: endocast\nDescription: lossless progressive volume ray casting for virtual endoscopy\nVersion: %s\nLibs: -L$${libdir} -lendocast\nLibs.private: %s\nRequires.private: %s\nCflags: -I$${includedir}\n' \
+	    '$(PREFIX)' '$(LIBDIR)' '$(INCLUDEDIR)' '$(VERSION)' '$(strip $(PC_LIBS_PRIVATE))' '$(IO_PC)' \
 	    > $(DESTDIR)$(PKGCONFIGDIR)/endocast.pc
 
 uninstall:
 	rm -f $(DESTDIR)$(INCLUDEDIR)/endocast.h $(DESTDIR)$(INCLUDEDIR)/ec_io.h
 	rm -f $(DESTDIR)$(LIBDIR)/libendocast.a $(DESTDIR)$(LIBDIR)/libendocast.so*
 	rm -f $(DESTDIR)$(PKGCONFIGDIR)/endocast.pc
+	rm -rf $(DESTDIR)$(CMAKEDIR)
+	rm -f $(DESTDIR)$(BINDIR)/endocast-render $(DESTDIR)$(BINDIR)/endocast-phantom
 
 clean:
-	rm -rf $(O) $(O)-asan $(O)-tsan $(O)-nothreads
+	rm -rf $(O) $(O)-asan $(O)-asan-sse41 $(O)-tsan $(O)-nothreads $(O)-nosimd $(O)-fuzz
