@@ -1085,15 +1085,19 @@ ec_status ec_render_check(ec_render *r, const ec_camera *cam,
     ec__camera c;
     const char *why;
     ec_status s;
+    uint32_t fpu;
     if (!r) return EC_EINVAL;
     if (!ec__flag_try(&r->busy)) return busy_fail(r, "run");
     if (!cam) s = R_FAIL(r, EC_EINVAL, "run: camera is NULL");
     else s = copy_settings(r, settings, &st);
+    /* in the FPU mode of a frame (denormals read as zero), as run does */
+    fpu = ec__fpu_enter();
     if (s == EC_OK) {
         s = ec__camera_setup(&c, cam, r->w, r->h, &why);
         if (s != EC_OK) s = R_FAIL(r, s, "%s", why);
     }
     if (s == EC_OK) s = validate_settings(r, &st, &c);
+    ec__fpu_leave(fpu);
     ec__flag_clear(&r->busy);
     return s;
 }

@@ -3,8 +3,9 @@
  * Misuse and limits of the core: destroying a volume or pyramid that
  * another object still uses, the renderer memory limit of the ctx, the
  * deepest pyramids (an axis of 2^24 + 3 voxels with leaf 2 needs 25
- * levels), transfer functions with denormal bounds, and the ISA reported
- * for a volume beyond the SIMD kernels' 32-bit offsets.
+ * levels), transfer functions with denormal bounds, the ISA reported
+ * for a volume beyond the SIMD kernels' 32-bit offsets, and
+ * ec_render_check agreeing with ec_render_run.
  */
 #define _DEFAULT_SOURCE /* MAP_ANONYMOUS, MAP_NORESERVE */
 #include "ec_test.h"
@@ -393,6 +394,53 @@ static void test_isa_reported(void **state)
 }
 #endif
 
+/* ec_render_check gives ec_render_run's status, also where the frame's
+ * FPU mode matters (denormal step and fov read as 0 there). */
+static void test_check_agrees_with_run(void **state)
+{
+    static uint8_t v[8] = {0, 50, 100, 150, 200, 250, 30, 90};
+    ec_ctx *ctx = NULL;
+    ec_volume_desc d;
+    ec_volume *vol = NULL;
+    ec_pyramid *pyr = NULL;
+    ec_tf *tf = NULL;
+    ec_render *r = NULL;
+    ec_render_desc rd;
+    int k;
+    (void)state;
+    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+    u8_desc(&d, v, 2, 2, 2);
+    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
+                     EC_OK);
+    ec_render_desc_init(&rd);
+    rd.width = rd.height = 2;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    for (k = 0; k < 6; k++) {
+        ec_camera cam;
+        ec_settings st;
+        ec_status c, run;
+        cam_at(&cam, 0.5f, 0.5f, -3.0f);
+        ec_settings_init(&st);
+        if (k == 1) st.step = 1e-38f;           /* denormal: the default */
+        if (k == 2) cam.fov_deg = 1e-39f;       /* denormal: 0, refused */
+        if (k == 3) st.step = 1e-6f;            /* too small */
+        if (k == 4) cam.forward[2] = 0.0f;      /* zero forward */
+        if (k == 5) st.t_max = 1e-40f;          /* denormal: no limit */
+        c = ec_render_check(r, &cam, &st);
+        run = ec_render_run(r, &cam, &st, NULL, NULL, NULL);
+        if (c != run)
+            fail_msg("case %d: check %d, run %d", k, (int)c, (int)run);
+    }
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    ec_tf_destroy(tf);
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    ec_ctx_destroy(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -400,6 +448,7 @@ int main(void)
         cmocka_unit_test(test_render_memory_limit),
         cmocka_unit_test(test_deep_pyramid),
         cmocka_unit_test(test_tf_denormal_bounds),
+        cmocka_unit_test(test_check_agrees_with_run),
 #if HAVE_MMAP && EC_HAVE_SIMD && (SIZE_MAX > 0xffffffffu)
         cmocka_unit_test(test_isa_reported),
 #endif
