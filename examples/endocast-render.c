@@ -159,7 +159,8 @@ static void print_usage(FILE *fp)
 "                      These come from an extra, untimed render of the frame\n"
 "                      so that PNG encoding is not counted in its time\n"
 "  --stats FILE.json   per-frame and per-level statistics\n"
-"  --quiet             no summary line on stdout\n"
+"  --quiet             no summary line on stdout, no progress line on\n"
+"                      stderr (shown for paths when stderr is a terminal)\n"
 "  --verbose           one line per frame on stdout\n"
 "  --version           print version and built-in I/O features\n"
 "  --help              this text\n"
@@ -1245,7 +1246,8 @@ static int run(app *a)
     double load_ms = 0.0, pyramid_ms = 0.0, med = 0.0, med_cmp = 0.0;
     double mean_samples = 0.0;
     int32_t identical = 0;
-    int rc;
+    int rc, progress;
+    double t_start;
 
     rc = load_scene(a, &load_ms, &pyramid_ms);
     if (rc) return rc;
@@ -1301,6 +1303,9 @@ static int run(app *a)
     if (o->cmp_gradient >= 0) cmp_set.gradient = o->cmp_gradient;
     rc = preflight(a, n_frames, &set, &cmp_set);
     if (rc) return rc;
+    /* a progress line for long fly-throughs watched on a terminal */
+    progress = fly && n_frames > 1 && !o->quiet && isatty(2);
+    t_start = now_ms();
 
     for (f = 0; f < n_frames; f++) {
         frame_result *fr = &a->fr[f];
@@ -1438,6 +1443,15 @@ static int run(app *a)
                        fr->st.ms > 0.0 ? fr->cmp_ms / fr->st.ms : 0.0,
                        fr->rgba_same && fr->z_same ? "yes" : "no");
             putchar('\n');
+        }
+        if (progress) {
+            /* wall time a frame so far, writing included */
+            double spent = now_ms() - t_start, per = spent / (double)(f + 1);
+            fprintf(stderr, "\r" PROG ": frame %" PRId32 "/%" PRId32
+                    ", %.0f ms a frame, %.0f s left   ", f + 1, n_frames, per,
+                    per * (double)(n_frames - f - 1) / 1000.0);
+            if (f + 1 == n_frames) fputc('\n', stderr);
+            fflush(stderr);
         }
     }
 

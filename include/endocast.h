@@ -492,6 +492,15 @@ EC_API ec_status ec_render_run(ec_render *r, const ec_camera *cam,
                                const ec_settings *settings, ec_level_fn fn,
                                void *user, ec_frame_stats *stats);
 
+/* The unit direction of the ray through the centre of pixel (x, y) of a
+ * width x height image (SPEC 3), bitwise the one ec_render_run casts; the
+ * ray starts at cam->eye, and the pixel's depth Z puts its first non-empty
+ * sample at eye + Z * dir. EC_EINVAL for a pixel outside the image, and
+ * the camera's own errors as ec_render_run reports them. */
+EC_API ec_status ec_camera_ray(const ec_camera *cam, int32_t width,
+                               int32_t height, int32_t x, int32_t y,
+                               float dir[3]);
+
 /* Checks a camera and settings exactly as ec_render_run does before it
  * renders, and renders nothing: the status (and message) that
  * ec_render_run would return for them, except EC_ENOTF. For a whole

@@ -7,6 +7,7 @@
  * tan(theta/2) is evaluated in double and rounded once to float.
  */
 #include "internal.h"
+#include "pool.h"
 
 static int finite3(const float v[3])
 {
@@ -115,4 +116,21 @@ void ec__camera_dir(const ec__camera *c, int32_t x, int32_t y, float d[3])
     for (a = 0; a < 3; a++) v[a] = c->f[a] + px * c->r[a] + py * c->u[a];
     l = norm3(v);
     for (a = 0; a < 3; a++) d[a] = v[a] / l;
+}
+
+ec_status ec_camera_ray(const ec_camera *cam, int32_t width, int32_t height,
+                        int32_t x, int32_t y, float dir[3])
+{
+    ec__camera c;
+    const char *why;
+    ec_status s;
+    uint32_t fpu;
+    if (!cam || !dir) return EC_EINVAL;
+    if (x < 0 || y < 0 || x >= width || y >= height) return EC_EINVAL;
+    /* the frame's FPU mode, so that the bits are the renderer's */
+    fpu = ec__fpu_enter();
+    s = ec__camera_setup(&c, cam, width, height, &why);
+    if (s == EC_OK) ec__camera_dir(&c, x, y, dir);
+    ec__fpu_leave(fpu);
+    return s;
 }

@@ -441,6 +441,37 @@ static void test_check_agrees_with_run(void **state)
     ec_ctx_destroy(ctx);
 }
 
+/* ec_camera_ray gives the renderer's ray directions (ec__camera_dir after
+ * the frame's camera setup) bit for bit, and refuses pixels outside the
+ * image and bad cameras. */
+static void test_camera_ray(void **state)
+{
+    ec_camera cam;
+    ec__camera c;
+    const char *why;
+    float d[3], ref[3];
+    int32_t x, y;
+    (void)state;
+    cam_at(&cam, 1.0f, 2.0f, -3.0f);
+    cam.forward[0] = 0.3f;
+    cam.up[2] = 0.2f;
+    cam.fov_deg = 75.0f;
+    assert_int_equal(ec__camera_setup(&c, &cam, 7, 5, &why), EC_OK);
+    for (y = 0; y < 5; y++)
+        for (x = 0; x < 7; x++) {
+            assert_int_equal(ec_camera_ray(&cam, 7, 5, x, y, d), EC_OK);
+            ec__camera_dir(&c, x, y, ref);
+            assert_memory_equal(d, ref, sizeof d);
+        }
+    assert_int_equal(ec_camera_ray(&cam, 7, 5, 7, 0, d), EC_EINVAL);
+    assert_int_equal(ec_camera_ray(&cam, 7, 5, 0, -1, d), EC_EINVAL);
+    assert_int_equal(ec_camera_ray(NULL, 7, 5, 0, 0, d), EC_EINVAL);
+    cam.fov_deg = 180.0f;
+    assert_int_equal(ec_camera_ray(&cam, 7, 5, 0, 0, d), EC_EINVAL);
+    cam.fov_deg = NAN;
+    assert_int_equal(ec_camera_ray(&cam, 7, 5, 0, 0, d), EC_ENONFINITE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -449,6 +480,7 @@ int main(void)
         cmocka_unit_test(test_deep_pyramid),
         cmocka_unit_test(test_tf_denormal_bounds),
         cmocka_unit_test(test_check_agrees_with_run),
+        cmocka_unit_test(test_camera_ray),
 #if HAVE_MMAP && EC_HAVE_SIMD && (SIZE_MAX > 0xffffffffu)
         cmocka_unit_test(test_isa_reported),
 #endif
