@@ -38,8 +38,8 @@
 
 #define PROG "endocast-render"
 #define MSG_SIZE 512
-#define MAX_IMAGE_DIM 32768
-#define MAX_THREADS 256
+#define MAX_IMAGE_DIM EC_IMAGE_DIM_MAX
+#define MAX_THREADS EC_THREADS_MAX
 #define MAX_REPEAT 10000
 #define MAX_FRAMES 10000000
 #define TF_ENTRIES 4096

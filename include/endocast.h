@@ -143,6 +143,26 @@ EC_API void ec_ctx_destroy(ec_ctx *ctx);
  * pointer stays valid until the next call on the ctx. */
 EC_API const char *ec_ctx_last_error(const ec_ctx *ctx);
 
+/* ---------------------------------------------------------------- limits */
+
+/* Limits the API enforces (docs/LIMITS.md says why), for callers and
+ * bindings that check input before they call. */
+#define EC_DIM_MAX_DEFAULT 32768    /* ec_ctx_desc.max_dim when 0 */
+#define EC_ORIGIN_MAX_ABS 1e7f      /* |volume origin| per axis, mm */
+#define EC_EYE_MAX_ABS 1e8f         /* |camera eye| per axis, mm */
+#define EC_IMAGE_DIM_MAX 65536      /* image width and height */
+#define EC_THREADS_MAX 256          /* ec_render_desc.n_threads */
+#define EC_TF_ENTRIES_MAX (1 << 24) /* TF table entries */
+
+/* The accepted closed range [*lo, *hi] of a numeric parameter by name, the
+ * same numbers as the macros (for bindings that cannot read macros):
+ * "nx" (also "ny", "nz": 2 .. EC_DIM_MAX_DEFAULT, a ctx may allow more),
+ * "spacing", "origin", "f32_abs", "leaf_size", "tf_entries", "width",
+ * "height", "n_threads", "eye", "fov_deg" (exclusive ends: the nearest
+ * floats inside are given), "ns", "ert_eps" (hi exclusive: the float
+ * below 1). EC_EINVAL for an unknown name. */
+EC_API ec_status ec_param_bounds(const char *name, double *lo, double *hi);
+
 /* ---------------------------------------------------------------- volume */
 
 typedef struct ec_volume ec_volume;

@@ -50,7 +50,7 @@ ec_status ec__camera_setup(ec__camera *c, const ec_camera *cam, int32_t w,
         return EC_EINVAL;
     }
     for (a = 0; a < 3; a++) {
-        if (fabsf(cam->eye[a]) > 1e8f) {
+        if (fabsf(cam->eye[a]) > EC_EYE_MAX_ABS) {
             *why = "camera: |eye| > 1e8 mm";
             return EC_EINVAL;
         }

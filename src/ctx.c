@@ -154,7 +154,7 @@ ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out)
     ctx->error_user = d.error_user;
     ctx->max_volume_bytes = d.max_volume_bytes;
     ctx->max_render_bytes = d.max_render_bytes;
-    ctx->max_dim = d.max_dim ? d.max_dim : 32768;
+    ctx->max_dim = d.max_dim ? d.max_dim : EC_DIM_MAX_DEFAULT;
     *out = ctx;
     return EC_OK;
 }
@@ -168,4 +168,44 @@ void ec_ctx_destroy(ec_ctx *ctx)
 const char *ec_ctx_last_error(const ec_ctx *ctx)
 {
     return ctx ? ctx->msg : "";
+}
+
+/* ------------------------------------------------------------ limits */
+
+ec_status ec_param_bounds(const char *name, double *lo, double *hi)
+{
+    static const struct {
+        const char *name;
+        double lo, hi;
+    } tab[] = {
+        {"nx", 2, EC_DIM_MAX_DEFAULT},
+        {"ny", 2, EC_DIM_MAX_DEFAULT},
+        {"nz", 2, EC_DIM_MAX_DEFAULT},
+        {"spacing", EC_SPACING_MIN, EC_SPACING_MAX},
+        {"origin", -(double)EC_ORIGIN_MAX_ABS, EC_ORIGIN_MAX_ABS},
+        {"f32_abs", 0, EC_F32_MAX_ABS},
+        {"leaf_size", EC_LEAF_MIN, EC_LEAF_MAX},
+        {"tf_entries", 2, EC_TF_ENTRIES_MAX},
+        {"width", 1, EC_IMAGE_DIM_MAX},
+        {"height", 1, EC_IMAGE_DIM_MAX},
+        {"n_threads", 0, EC_THREADS_MAX},
+        {"eye", -(double)EC_EYE_MAX_ABS, EC_EYE_MAX_ABS},
+        /* (0, 180) exclusive: the float below 180, and FLT_MIN (frames
+         * read denormals as 0) */
+        {"fov_deg", 1.1754943508222875e-38, 179.99998474121094},
+        {"ns", 1, EC_NS_MAX},
+        /* [0, 1): the float below 1 */
+        {"ert_eps", 0, 0.99999994039535522}};
+    size_t i;
+    if (!name || !lo || !hi) return EC_EINVAL;
+    for (i = 0; i < sizeof tab / sizeof tab[0]; i++) {
+        const char *a = tab[i].name, *b = name;
+        while (*a && *a == *b) a++, b++;
+        if (*a == '\0' && *b == '\0') {
+            *lo = tab[i].lo;
+            *hi = tab[i].hi;
+            return EC_OK;
+        }
+    }
+    return EC_EINVAL;
 }

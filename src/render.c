@@ -172,10 +172,11 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     ec_render_desc_init(&d);
     n = desc->struct_size < sizeof d ? desc->struct_size : sizeof d;
     ec_memcpy(&d, desc, n);
-    if (d.width < 1 || d.height < 1 || d.width > 65536 || d.height > 65536)
+    if (d.width < 1 || d.height < 1 || d.width > EC_IMAGE_DIM_MAX ||
+        d.height > EC_IMAGE_DIM_MAX)
         return EC_CTX_FAIL(ctx, EC_EINVAL,
-                           "render: image %dx%d, each side must be 1..65536",
-                           (int)d.width, (int)d.height);
+                           "render: image %dx%d, each side must be 1..%d",
+                           (int)d.width, (int)d.height, EC_IMAGE_DIM_MAX);
     if (d.outputs == 0) d.outputs = EC_OUT_RGBA;
     if (d.outputs & ~(uint32_t)(EC_OUT_RGBA | EC_OUT_DEPTH | EC_OUT_SKIP |
                                 EC_OUT_ALPHA))
@@ -185,7 +186,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (d.methods & ~all_methods)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: unknown method bits 0x%x",
                            (unsigned)d.methods);
-    if (d.n_threads < 0 || d.n_threads > 256)
+    if (d.n_threads < 0 || d.n_threads > EC_THREADS_MAX)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "render: n_threads %d not in 0..256",
                            (int)d.n_threads);
     b.real = ctx->alloc;

@@ -16,7 +16,7 @@ ec_status ec_tf_create(ec_ctx *ctx, const float *rgba, int32_t m, float lo,
     if (out) *out = NULL;
     if (!ctx) return EC_EINVAL;
     if (!rgba || !out) return EC_CTX_FAIL(ctx, EC_EINVAL, "tf: NULL argument");
-    if (m < 2 || m > (1 << 24))
+    if (m < 2 || m > EC_TF_ENTRIES_MAX)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "tf: %d entries, need 2..2^24",
                            (int)m);
     if (!finite_f(lo) || !finite_f(hi) || !finite_f(l_ref))
@@ -77,7 +77,7 @@ ec_status ec_tf_create_from_nodes(ec_ctx *ctx, const float *nodes, int32_t n,
         return EC_CTX_FAIL(ctx, EC_EINVAL, "tf: %d nodes, need at least 2",
                            (int)n);
     if (m <= 0) m = 4096;
-    if (m < 2 || m > (1 << 24))
+    if (m < 2 || m > EC_TF_ENTRIES_MAX)
         return EC_CTX_FAIL(ctx, EC_EINVAL, "tf: %d entries, need 2..2^24",
                            (int)m);
     for (i = 0; i < 5 * n; i++)

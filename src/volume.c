@@ -94,7 +94,7 @@ ec_status ec_volume_create(ec_ctx *ctx, const ec_volume_desc *desc,
                                "volume: spacing %g outside [%g, %g] mm",
                                (double)s, (double)EC_SPACING_MIN,
                                (double)EC_SPACING_MAX);
-        if (fabsf(o) > 1e7f)
+        if (fabsf(o) > EC_ORIGIN_MAX_ABS)
             return EC_CTX_FAIL(ctx, EC_EINVAL,
                                "volume: |origin| %g > 1e7 mm", (double)o);
     }

@@ -472,6 +472,125 @@ static void test_camera_ray(void **state)
     assert_int_equal(ec_camera_ray(&cam, 7, 5, 0, 0, d), EC_ENONFINITE);
 }
 
+/* ec_param_bounds: each bound is accepted by the call that checks it and
+ * the next float or integer past it is refused. */
+static void test_param_bounds(void **state)
+{
+    static uint8_t v[8];
+    ec_ctx *ctx = NULL;
+    ec_volume_desc d;
+    ec_volume *vol = NULL;
+    ec_pyramid *pyr = NULL, *p2 = NULL;
+    ec_tf *tf = NULL;
+    ec_render *r = NULL;
+    ec_render_desc rd;
+    ec_camera cam;
+    ec_settings st;
+    double lo, hi;
+    float dir[3];
+    (void)state;
+    assert_int_equal(ec_param_bounds("bogus", &lo, &hi), EC_EINVAL);
+    assert_int_equal(ec_param_bounds(NULL, &lo, &hi), EC_EINVAL);
+    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+    u8_desc(&d, v, 2, 2, 2);
+    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
+                     EC_OK);
+
+    assert_int_equal(ec_param_bounds("leaf_size", &lo, &hi), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, (int32_t)hi, &p2), EC_OK);
+    assert_int_equal(ec_pyramid_destroy(p2), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, (int32_t)hi + 1, &p2), EC_EINVAL);
+    assert_int_equal(ec_pyramid_build(ctx, vol, (int32_t)lo, &pyr), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, (int32_t)lo - 1, &p2), EC_EINVAL);
+
+    assert_int_equal(ec_param_bounds("tf_entries", &lo, &hi), EC_OK);
+    {
+        ec_tf *t2 = NULL;
+        static const float tab[12] = {0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1};
+        assert_int_equal(ec_tf_create(ctx, tab, (int32_t)lo, 0, 1, 0, &t2), EC_OK);
+        ec_tf_destroy(t2);
+        assert_int_equal(ec_tf_create(ctx, tab, (int32_t)lo - 1, 0, 1, 0, &t2),
+                         EC_EINVAL);
+        assert_int_equal(ec_tf_create(ctx, tab, (int32_t)hi + 1, 0, 1, 0, &t2),
+                         EC_EINVAL);
+    }
+
+    ec_render_desc_init(&rd);
+    assert_int_equal(ec_param_bounds("width", &lo, &hi), EC_OK);
+    rd.width = (int32_t)hi + 1;
+    rd.height = 1;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_EINVAL);
+    rd.width = (int32_t)hi;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    assert_int_equal(ec_param_bounds("n_threads", &lo, &hi), EC_OK);
+    rd.width = 4;
+    rd.height = 4;
+    rd.n_threads = (int32_t)hi + 1;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_EINVAL);
+    rd.n_threads = (int32_t)lo - 1;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_EINVAL);
+    rd.n_threads = 1;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+
+    cam_at(&cam, 0.5f, 0.5f, -3.0f);
+    ec_settings_init(&st);
+    assert_int_equal(ec_param_bounds("fov_deg", &lo, &hi), EC_OK);
+    cam.fov_deg = (float)hi;
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_OK);
+    cam.fov_deg = nextafterf((float)hi, 200.0f);
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_EINVAL);
+    cam.fov_deg = (float)lo;
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_OK);
+    cam.fov_deg = nextafterf((float)lo, 0.0f);
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_EINVAL);
+    cam.fov_deg = 60.0f;
+    assert_int_equal(ec_param_bounds("ns", &lo, &hi), EC_OK);
+    st.ns = (int32_t)hi;
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_OK);
+    st.ns = (int32_t)hi * 2;
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_EINVAL);
+    st.ns = 4;
+    assert_int_equal(ec_param_bounds("ert_eps", &lo, &hi), EC_OK);
+    st.ert_eps = (float)hi;
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_OK);
+    st.ert_eps = 1.0f;
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_EINVAL);
+    st.ert_eps = (float)lo;
+    assert_int_equal(ec_render_check(r, &cam, &st), EC_OK);
+    assert_int_equal(ec_param_bounds("eye", &lo, &hi), EC_OK);
+    cam.eye[0] = (float)hi;
+    assert_int_equal(ec_camera_ray(&cam, 4, 4, 0, 0, dir), EC_OK);
+    cam.eye[0] = nextafterf((float)hi, INFINITY);
+    assert_int_equal(ec_camera_ray(&cam, 4, 4, 0, 0, dir), EC_EINVAL);
+
+    assert_int_equal(ec_param_bounds("origin", &lo, &hi), EC_OK);
+    {
+        ec_volume *v2 = NULL;
+        d.origin[1] = (float)hi;
+        assert_int_equal(ec_volume_create(ctx, &d, &v2), EC_OK);
+        assert_int_equal(ec_volume_destroy(v2), EC_OK);
+        d.origin[1] = nextafterf((float)hi, INFINITY);
+        assert_int_equal(ec_volume_create(ctx, &d, &v2), EC_EINVAL);
+        d.origin[1] = 0.0f;
+        assert_int_equal(ec_param_bounds("spacing", &lo, &hi), EC_OK);
+        d.spacing[2] = (float)hi;
+        assert_int_equal(ec_volume_create(ctx, &d, &v2), EC_OK);
+        assert_int_equal(ec_volume_destroy(v2), EC_OK);
+        d.spacing[2] = nextafterf((float)hi, INFINITY);
+        assert_int_equal(ec_volume_create(ctx, &d, &v2), EC_EINVAL);
+        assert_int_equal(ec_param_bounds("nx", &lo, &hi), EC_OK);
+        assert_true(lo == 2 && hi == EC_DIM_MAX_DEFAULT);
+    }
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    ec_tf_destroy(tf);
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    ec_ctx_destroy(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -481,6 +600,7 @@ int main(void)
         cmocka_unit_test(test_tf_denormal_bounds),
         cmocka_unit_test(test_check_agrees_with_run),
         cmocka_unit_test(test_camera_ray),
+        cmocka_unit_test(test_param_bounds),
 #if HAVE_MMAP && EC_HAVE_SIMD && (SIZE_MAX > 0xffffffffu)
         cmocka_unit_test(test_isa_reported),
 #endif
