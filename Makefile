@@ -140,7 +140,7 @@ TESTS := $(TEST_SRC:tests/%.c=$(O)/tests/%)
 BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
 
-.PHONY: all lib examples check sanitize check-asan check-ubsan check-tsan \
+.PHONY: all lib examples check check-python sanitize check-asan check-ubsan check-tsan \
         gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
         demo bench bench-deps trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
@@ -237,8 +237,29 @@ endif
 	    elif command -v python3 >/dev/null 2>&1; then \
 	        python3 examples/endocast_ctypes.py $(O)/$(SONAME) || fail=1; \
 	    else echo "ctypes: skipped (no python3)"; fi; \
+	    if [ "$(SKIP_CTYPES)" = 1 ]; then echo "python: skipped in this build"; \
+	    else $(MAKE) --no-print-directory check-python || fail=1; fi; \
 	    if [ $$fail -ne 0 ]; then echo "check: FAILED"; exit 1; fi; \
 	    echo "check: all test binaries passed"
+
+# Python binding (python/): a venv in $(O)/py-venv (reused when it works),
+# pip install ./python (its libendocast.a built with -fPIC in $(O)/py-lib),
+# pytest, and pynrrd and OpenEXR when pip can get them (their tests skip
+# otherwise); the tests compare endocast.render with the tools built here.
+PY_VENV = $(abspath $(O))/py-venv
+check-python: $(TOOLS)
+	@if ! command -v python3 >/dev/null 2>&1; then \
+	    echo "python: skipped (no python3)"; exit 0; fi; \
+	set -e; t0=$$(date +%s); \
+	if ! $(PY_VENV)/bin/python -c "import sys" >/dev/null 2>&1; then \
+	    rm -rf $(PY_VENV); python3 -m venv $(PY_VENV); fi; \
+	ENDOCAST_BUILD_DIR=$(abspath $(O))/py-lib $(PY_VENV)/bin/python -m pip \
+	    install -q --disable-pip-version-check ./python pytest; \
+	$(PY_VENV)/bin/python -m pip install -q --disable-pip-version-check \
+	    pynrrd openexr || echo "python: pynrrd/OpenEXR not installable: their tests skip"; \
+	cd python/tests && ENDOCAST_TOOLS=$(abspath $(O)) $(PY_VENV)/bin/python \
+	    -m pytest -q -p no:cacheprovider .; \
+	echo "check-python: passed in $$(( $$(date +%s) - t0 )) s"
 
 # Sanitizer builds live in their own build directories.
 SAN_COMMON := OPT="-O1 -g -fno-omit-frame-pointer" WERROR=$(WERROR)

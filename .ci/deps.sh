@@ -2,7 +2,7 @@
 # Installs the Debian/Ubuntu packages endocast needs to build, test and run
 # its tools, where missing. Run as root; does nothing when all are present.
 set -e
-pkgs="gcc g++ make pkg-config libc6-dev zlib1g-dev libpng-dev libopenexr-dev libcmocka-dev libgdcm-dev"
+pkgs="gcc g++ make pkg-config libc6-dev zlib1g-dev libpng-dev libopenexr-dev libcmocka-dev libgdcm-dev python3 python3-dev python3-venv"
 missing=""
 for p in $pkgs; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
