@@ -57,8 +57,12 @@ def main(path):
     lib.ec_ctx_last_error.argtypes = [vp]
     lib.ec_render_output.restype = C.POINTER(C.c_float)
     lib.ec_render_output.argtypes = [vp, C.c_uint32]
-    for name in ("ec_volume_desc_init", "ec_render_desc_init", "ec_settings_init"):
+    # the init functions take the caller's struct size (ABI: they never
+    # write past it); in C a macro passes sizeof
+    for name in ("ec_volume_desc_init_size", "ec_render_desc_init_size",
+                 "ec_settings_init_size"):
         getattr(lib, name).restype = None
+        getattr(lib, name).argtypes = [vp, C.c_size_t]
     for name in ("ec_ctx_destroy", "ec_tf_destroy"):
         getattr(lib, name).argtypes = [vp]
         getattr(lib, name).restype = None
@@ -84,7 +88,7 @@ def main(path):
     ctx, vol, pyr, tf, ren = vp(), vp(), vp(), vp(), vp()
     check(lib.ec_ctx_create(None, C.byref(ctx)), "ctx")
     vd = VolumeDesc()
-    lib.ec_volume_desc_init(C.byref(vd))
+    lib.ec_volume_desc_init_size(C.byref(vd), C.sizeof(vd))
     vd.nx = vd.ny = vd.nz = n
     vd.type = EC_I16
     vd.spacing[:] = [0.7, 0.7, 1.0]
@@ -94,14 +98,14 @@ def main(path):
     nodes = (C.c_float * 15)(-1024, 0, 0, 0, 0, -600, 0, 0, 0, 0, 100, 1, 0.7, 0.6, 1)
     check(lib.ec_tf_create_from_nodes(ctx, nodes, 3, 4096, C.c_float(0), C.byref(tf)), "tf")
     rd = RenderDesc()
-    lib.ec_render_desc_init(C.byref(rd))
+    lib.ec_render_desc_init_size(C.byref(rd), C.sizeof(rd))
     rd.width, rd.height, rd.outputs = 48, 40, EC_OUT_RGBA | EC_OUT_DEPTH
     check(lib.ec_render_create(ctx, pyr, C.byref(rd), C.byref(ren)), "render")
     check(lib.ec_render_set_tf(ren, tf), "set_tf")
     cam = Camera((C.c_float * 3)(10.85, 10.85, 2.0), (C.c_float * 3)(0.1, 0.05, 1.0),
                  (C.c_float * 3)(0, 1, 0), 90.0)
     st = Settings()
-    lib.ec_settings_init(C.byref(st))
+    lib.ec_settings_init_size(C.byref(st), C.sizeof(st))
     images = []
     for method in (EC_BRUTE, EC_PROGRESSIVE):
         st.method = method

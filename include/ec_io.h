@@ -90,7 +90,9 @@ enum {
 };
 
 /* Fills *o with the defaults above (libc allocator, no flags). */
-EC_API void ec_io_read_options_init(ec_io_read_options *o);
+EC_API void ec_io_read_options_init_size(ec_io_read_options *o, size_t size);
+#define ec_io_read_options_init(o) \
+    ec_io_read_options_init_size((o), sizeof *(o))
 
 /* A volume read from a file: packed voxels, x fastest, ready for an
  * ec_volume_desc. Free with ec_io_volume_free. */

@@ -6,7 +6,17 @@
  * One umbrella header, plain C99, usable from C++ and through FFI (ctypes,
  * cffi, bindgen): opaque handles, fixed-width fields, status codes, option
  * structs that start with their own size and are filled by exported
- * initializer functions.
+ * initializer functions that take the caller's size: ec_X_init(p) is a
+ * macro for ec_X_init_size(p, sizeof *p), and FFI callers call the _size
+ * function with their struct's size. They never write past that size, so
+ * a program built against an older, smaller struct keeps working with a
+ * newer library, which reads only struct_size bytes of what it is given
+ * (fields are only ever appended).
+ *
+ * ABI (0.x): the soname is libendocast.so.0; within 0.x a minor version
+ * may add functions, enum values and struct fields at the end of a
+ * struct, never remove or reorder them; struct layouts are pinned by
+ * compile-time checks in src/ctx.c.
  *
  * Objects and their life cycle
  *   ec_ctx      allocator, limits, last error message of setup calls.
@@ -133,7 +143,8 @@ typedef struct ec_ctx_desc {
 } ec_ctx_desc;
 
 /* Fills *desc with defaults (libc allocator, no hook, no limits). */
-EC_API void ec_ctx_desc_init(ec_ctx_desc *desc);
+EC_API void ec_ctx_desc_init_size(ec_ctx_desc *desc, size_t size);
+#define ec_ctx_desc_init(d) ec_ctx_desc_init_size((d), sizeof *(d))
 
 /* Creates a ctx. desc may be NULL for defaults. Allocates the ctx only. */
 EC_API ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out);
@@ -198,7 +209,8 @@ typedef struct ec_volume_desc {
     uint32_t flags;        /* EC_VOLUME_BORROW */
 } ec_volume_desc;
 
-EC_API void ec_volume_desc_init(ec_volume_desc *desc);
+EC_API void ec_volume_desc_init_size(ec_volume_desc *desc, size_t size);
+#define ec_volume_desc_init(d) ec_volume_desc_init_size((d), sizeof *(d))
 
 /* Creates a volume. Without EC_VOLUME_BORROW the voxels are copied (packed)
  * and desc->data may be freed afterwards; with it the buffer must outlive
@@ -375,7 +387,8 @@ typedef struct ec_render_desc {
     int32_t n_threads;   /* 0 or 1: the calling thread only */
 } ec_render_desc;
 
-EC_API void ec_render_desc_init(ec_render_desc *desc);
+EC_API void ec_render_desc_init_size(ec_render_desc *desc, size_t size);
+#define ec_render_desc_init(d) ec_render_desc_init_size((d), sizeof *(d))
 
 /* Camera (SPEC section 3), world mm. forward and up must be finite,
  * non-zero and not parallel; fov_deg in (0, 180). */
@@ -420,7 +433,8 @@ typedef struct ec_settings {
                             (a smaller struct_size) get the default */
 } ec_settings;
 
-EC_API void ec_settings_init(ec_settings *s);
+EC_API void ec_settings_init_size(ec_settings *s, size_t size);
+#define ec_settings_init(s) ec_settings_init_size((s), sizeof *(s))
 
 /* Statistics of one level. rays counts the pixels cast; samples counts
  * the sample positions evaluated (trilinear value and TF lookup) up to

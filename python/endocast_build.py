@@ -41,7 +41,7 @@ HEADERS = ("endocast.h", "ec_io.h")
 # The ec_io.h functions the binding declares (the rest of that header is
 # left out of the cdef).
 IO_FUNCTIONS = frozenset((
-    "ec_io_features", "ec_io_read_options_init", "ec_io_read_nrrd",
+    "ec_io_features", "ec_io_read_options_init_size", "ec_io_read_nrrd",
     "ec_io_read_raw", "ec_io_volume_free", "ec_io_volume_desc",
     "ec_io_read_tf", "ec_io_read_path", "ec_io_free",
 ))

@@ -115,11 +115,21 @@ ec_status ec__fail(const ec_ctx *ctx, char *buf, ec_status s, const char *fmt,
 
 /* --------------------------------------------------------------- ctx */
 
-void ec_ctx_desc_init(ec_ctx_desc *desc)
+void ec__init_copy(void *dst, size_t size, const void *full, size_t full_size)
 {
-    if (!desc) return;
-    ec_memset(desc, 0, sizeof *desc);
-    desc->struct_size = sizeof *desc;
+    unsigned char *d = (unsigned char *)dst;
+    if (!dst || size < sizeof(size_t)) return;
+    ec_memcpy(d, full, size < full_size ? size : full_size);
+    if (size > full_size) ec_memset(d + full_size, 0, size - full_size);
+    ec_memcpy(d, &size, sizeof size);
+}
+
+void ec_ctx_desc_init_size(ec_ctx_desc *desc, size_t size)
+{
+    ec_ctx_desc d;
+    ec_memset(&d, 0, sizeof d);
+    d.struct_size = sizeof d;
+    ec__init_copy(desc, size, &d, sizeof d);
 }
 
 ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out)
@@ -209,3 +219,27 @@ ec_status ec_param_bounds(const char *name, double *lo, double *hi)
     }
     return EC_EINVAL;
 }
+
+/* ------------------------------------------------------------ layouts */
+
+/* The public structs' layouts on LP64 targets (x86-64, AArch64), pinned so
+ * that a change shows at compile time: fields are only ever appended, and
+ * every such change moves these numbers on purpose. */
+#define EC__PIN(name, cond) typedef char ec__pin_##name[(cond) ? 1 : -1]
+#if UINTPTR_MAX == 0xffffffffffffffffu && SIZE_MAX == 0xffffffffffffffffu
+EC__PIN(ctx_desc, sizeof(ec_ctx_desc) == 72 &&
+                      offsetof(ec_ctx_desc, max_dim) == 56 &&
+                      offsetof(ec_ctx_desc, max_render_bytes) == 64);
+EC__PIN(volume_desc, sizeof(ec_volume_desc) == 80 &&
+                         offsetof(ec_volume_desc, data) == 48 &&
+                         offsetof(ec_volume_desc, flags) == 72);
+EC__PIN(render_desc, sizeof(ec_render_desc) == 32 &&
+                         offsetof(ec_render_desc, n_threads) == 24);
+EC__PIN(settings, sizeof(ec_settings) == 80 &&
+                      offsetof(ec_settings, max_level) == 68 &&
+                      offsetof(ec_settings, gradient) == 72);
+EC__PIN(camera, sizeof(ec_camera) == 40);
+EC__PIN(level_stats, sizeof(ec_level_stats) == 40);
+EC__PIN(frame_stats, sizeof(ec_frame_stats) == 728);
+EC__PIN(level_info, sizeof(ec_level_info) == 104);
+#endif

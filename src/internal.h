@@ -69,6 +69,12 @@ struct ec_ctx {
     char msg[EC_MSG_SIZE];
 };
 
+/* The end of every *_init_size: copies the defaults in full (full_size
+ * bytes) into the caller's struct of size bytes, zeroing what the caller
+ * has beyond full_size, and sets its struct_size (the first field) to
+ * size. Nothing is written when size < sizeof(size_t). */
+void ec__init_copy(void *dst, size_t size, const void *full, size_t full_size);
+
 void *ec__alloc(const ec_ctx *ctx, size_t size);
 void *ec__calloc(const ec_ctx *ctx, size_t n, size_t size);
 void ec__free(const ec_ctx *ctx, void *p);

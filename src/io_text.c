@@ -45,17 +45,23 @@ static void io_libc_free(void *user, void *p)
     free(p);
 }
 
-void ec_io_read_options_init(ec_io_read_options *o)
+void ec_io_read_options_init_size(ec_io_read_options *out, size_t size)
 {
-    if (o == NULL)
+    ec_io_read_options d;
+    memset(&d, 0, sizeof d);
+    d.struct_size = sizeof d;
+    d.max_dim = 16384;
+    d.max_voxels = (uint64_t)1 << 30;
+    d.max_bytes = (uint64_t)1 << 30;
+    d.max_ratio = 256;
+    d.max_records = 1 << 20;
+    /* as ec__init_copy in the core: the caller's size, no more */
+    if (out == NULL || size < sizeof(size_t))
         return;
-    memset(o, 0, sizeof *o);
-    o->struct_size = sizeof *o;
-    o->max_dim = 16384;
-    o->max_voxels = (uint64_t)1 << 30;
-    o->max_bytes = (uint64_t)1 << 30;
-    o->max_ratio = 256;
-    o->max_records = 1 << 20;
+    memcpy(out, &d, size < sizeof d ? size : sizeof d);
+    if (size > sizeof d)
+        memset((unsigned char *)out + sizeof d, 0, size - sizeof d);
+    memcpy(out, &size, sizeof size);
 }
 
 ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,

@@ -98,19 +98,20 @@ static void budget_free(void *user, void *p)
     b->real.free(b->real.user, p);
 }
 
-void ec_render_desc_init(ec_render_desc *d)
+void ec_render_desc_init_size(ec_render_desc *desc, size_t size)
 {
-    if (!d) return;
+    ec_render_desc dd, *d = &dd;
     ec_memset(d, 0, sizeof *d);
     d->struct_size = sizeof *d;
     d->width = 256;
     d->height = 256;
     d->outputs = EC_OUT_RGBA;
+    ec__init_copy(desc, size, d, sizeof *d);
 }
 
-void ec_settings_init(ec_settings *s)
+void ec_settings_init_size(ec_settings *out, size_t size)
 {
-    if (!s) return;
+    ec_settings ss, *s = &ss;
     ec_memset(s, 0, sizeof *s);
     s->struct_size = sizeof *s;
     s->method = EC_PROGRESSIVE;
@@ -130,6 +131,7 @@ void ec_settings_init(ec_settings *s)
     s->precision = EC_PRECISION_FLOAT;
     s->max_level = -1;
     s->gradient = EC_GRADIENT_VOXEL;
+    ec__init_copy(out, size, s, sizeof *s);
 }
 
 static void free_buffers(ec_render *r)

@@ -8,13 +8,14 @@
  */
 #include "internal.h"
 
-void ec_volume_desc_init(ec_volume_desc *desc)
+void ec_volume_desc_init_size(ec_volume_desc *desc, size_t size)
 {
-    if (!desc) return;
-    ec_memset(desc, 0, sizeof *desc);
-    desc->struct_size = sizeof *desc;
-    desc->type = EC_I16;
-    desc->spacing[0] = desc->spacing[1] = desc->spacing[2] = 1.0f;
+    ec_volume_desc d;
+    ec_memset(&d, 0, sizeof d);
+    d.struct_size = sizeof d;
+    d.type = EC_I16;
+    d.spacing[0] = d.spacing[1] = d.spacing[2] = 1.0f;
+    ec__init_copy(desc, size, &d, sizeof d);
 }
 
 static size_t elem_size(int32_t type)

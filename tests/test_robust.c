@@ -591,6 +591,105 @@ static void test_param_bounds(void **state)
     ec_ctx_destroy(ctx);
 }
 
+/* A caller built against an older, smaller struct: the *_init_size
+ * functions write no byte past the caller's size, record that size, and
+ * the library reads no further (the fields it lacks keep their defaults). */
+typedef struct padded_settings {
+    ec_settings s;
+    unsigned char guard[64];
+} padded_settings;
+
+static void check_guard(const unsigned char *p, size_t from, size_t to)
+{
+    size_t i;
+    for (i = from; i < to; i++)
+        if (p[i] != 0xab) fail_msg("byte %zu written past the caller's size", i);
+}
+
+static void test_old_structs(void **state)
+{
+    static uint8_t v[8] = {0, 50, 100, 150, 200, 250, 30, 90};
+    padded_settings ps;
+    const size_t old = offsetof(ec_settings, gradient); /* before gradient */
+    ec_settings full;
+    unsigned char buf[256];
+    ec_ctx *ctx = NULL;
+    ec_volume_desc d;
+    ec_volume *vol = NULL;
+    ec_pyramid *pyr = NULL;
+    ec_tf *tf = NULL;
+    ec_render *r = NULL;
+    ec_render_desc rd;
+    ec_camera cam;
+    float img[2][4 * 9];
+    (void)state;
+
+    memset(&ps, 0xab, sizeof ps);
+    ec_settings_init_size(&ps.s, old);
+    check_guard((const unsigned char *)&ps, old, sizeof ps);
+    assert_int_equal(ps.s.struct_size, old);
+    ec_settings_init(&full);
+    assert_int_equal(full.struct_size, sizeof full);
+    assert_memory_equal((const unsigned char *)&ps.s + sizeof(size_t),
+                        (const unsigned char *)&full + sizeof(size_t),
+                        old - sizeof(size_t));
+
+    /* every init: no byte past the given size; nothing below size_t */
+    {
+        size_t sizes[3] = {sizeof(size_t), 20, 40}, k;
+        for (k = 0; k < 3; k++) {
+            memset(buf, 0xab, sizeof buf);
+            ec_ctx_desc_init_size((ec_ctx_desc *)(void *)buf, sizes[k]);
+            check_guard(buf, sizes[k], sizeof buf);
+            memset(buf, 0xab, sizeof buf);
+            ec_volume_desc_init_size((ec_volume_desc *)(void *)buf, sizes[k]);
+            check_guard(buf, sizes[k], sizeof buf);
+            memset(buf, 0xab, sizeof buf);
+            ec_render_desc_init_size((ec_render_desc *)(void *)buf, sizes[k]);
+            check_guard(buf, sizes[k], sizeof buf);
+            memset(buf, 0xab, sizeof buf);
+            ec_settings_init_size((ec_settings *)(void *)buf, sizes[k]);
+            check_guard(buf, sizes[k], sizeof buf);
+        }
+        memset(buf, 0xab, sizeof buf);
+        ec_settings_init_size((ec_settings *)(void *)buf, 4);
+        check_guard(buf, 0, sizeof buf);
+        /* a newer, larger struct: the rest is zeroed */
+        memset(buf, 0xab, sizeof buf);
+        ec_settings_init_size((ec_settings *)(void *)buf, sizeof(ec_settings) + 16);
+        {
+            size_t i;
+            for (i = sizeof(ec_settings); i < sizeof(ec_settings) + 16; i++)
+                assert_int_equal(buf[i], 0);
+            check_guard(buf, sizeof(ec_settings) + 16, sizeof buf);
+        }
+    }
+
+    /* the short settings render as the defaults do */
+    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+    u8_desc(&d, v, 2, 2, 2);
+    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
+                     EC_OK);
+    ec_render_desc_init(&rd);
+    rd.width = rd.height = 3;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    cam_at(&cam, 0.5f, 0.5f, -3.0f);
+    memset(&ps.s.gradient, 0x7f, sizeof ps.s.gradient); /* not the caller's */
+    assert_int_equal(ec_render_run(r, &cam, &ps.s, NULL, NULL, NULL), EC_OK);
+    memcpy(img[0], ec_render_output(r, EC_OUT_RGBA), sizeof img[0]);
+    assert_int_equal(ec_render_run(r, &cam, &full, NULL, NULL, NULL), EC_OK);
+    memcpy(img[1], ec_render_output(r, EC_OUT_RGBA), sizeof img[1]);
+    assert_memory_equal(img[0], img[1], sizeof img[0]);
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    ec_tf_destroy(tf);
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    ec_ctx_destroy(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -601,6 +700,7 @@ int main(void)
         cmocka_unit_test(test_check_agrees_with_run),
         cmocka_unit_test(test_camera_ray),
         cmocka_unit_test(test_param_bounds),
+        cmocka_unit_test(test_old_structs),
 #if HAVE_MMAP && EC_HAVE_SIMD && (SIZE_MAX > 0xffffffffu)
         cmocka_unit_test(test_isa_reported),
 #endif

@@ -145,9 +145,9 @@ SETTINGS_ALIASES: Dict[str, str] = {"ert": "ert_eps"}
 
 
 def _settings(values: Mapping[str, Any]) -> Any:
-    """An ec_settings initialised by ec_settings_init, then the keywords."""
+    """An ec_settings initialised by ec_settings_init_size, then the keywords."""
     s = ffi.new("ec_settings *")
-    lib.ec_settings_init(s)
+    lib.ec_settings_init_size(s, ffi.sizeof("ec_settings"))
     for key, value in values.items():
         name = SETTINGS_ALIASES.get(key, key)
         if name not in SETTINGS_FIELDS:
@@ -250,7 +250,7 @@ class Context:
     def __init__(self, max_volume_bytes: int = 0, max_dim: int = 0,
                  max_render_bytes: int = 0) -> None:
         desc = ffi.new("ec_ctx_desc *")
-        lib.ec_ctx_desc_init(desc)
+        lib.ec_ctx_desc_init_size(desc, ffi.sizeof("ec_ctx_desc"))
         try:
             desc.max_volume_bytes = max_volume_bytes
             desc.max_dim = max_dim
@@ -400,7 +400,7 @@ class Volume(_Closable):
 
         nz, ny, nx = src.shape
         d = ffi.new("ec_volume_desc *")
-        lib.ec_volume_desc_init(d)
+        lib.ec_volume_desc_init_size(d, ffi.sizeof("ec_volume_desc"))
         d.nx, d.ny, d.nz = nx, ny, nz
         d.type = _DTYPES[dt]
         d.spacing = sp
@@ -740,7 +740,7 @@ class Renderer(_Closable):
             raise InvalidArgument(lib.EC_EINVAL, "size must be (width, height),"
                                   " not %r" % (size,), "Renderer") from None
         d = ffi.new("ec_render_desc *")
-        lib.ec_render_desc_init(d)
+        lib.ec_render_desc_init_size(d, ffi.sizeof("ec_render_desc"))
         try:
             d.width, d.height = w, h
             d.outputs = _mask(outputs, _output_bit, False)

@@ -43,7 +43,7 @@ def io_features() -> Tuple[str, ...]:
 def _options(limits: dict) -> Any:
     """An ec_io_read_options with the defaults, then the keywords."""
     o = ffi.new("ec_io_read_options *")
-    lib.ec_io_read_options_init(o)
+    lib.ec_io_read_options_init_size(o, ffi.sizeof("ec_io_read_options"))
     for k, v in limits.items():
         if k == "any_data_file":
             if v:
