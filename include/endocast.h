@@ -491,6 +491,11 @@ typedef struct ec_level_info {
     const float *skip;    /* width*height */
     ec_level_stats stats;
     const float *alpha;   /* width*height (EC_OUT_ALPHA) */
+    size_t rgba_stride;   /* bytes between rows of rgba (16 width unless
+                             set by ec_render_set_output), and of the */
+    size_t depth_stride;  /* other planes (4 width unless set) */
+    size_t skip_stride;
+    size_t alpha_stride;
 } ec_level_info;
 
 /* Called after each level on the thread that called ec_render_run,
@@ -541,6 +546,18 @@ EC_API ec_status ec_camera_ray(const ec_camera *cam, int32_t width,
  * fly-through checked before its first frame. Allocates nothing. */
 EC_API ec_status ec_render_check(ec_render *r, const ec_camera *cam,
                                  const ec_settings *settings);
+
+/* Renders output `which` (one EC_OUT_* bit requested at create time) into
+ * the caller's buffer from the next frame on: row y of the image starts at
+ * (char *)buf + y * row_bytes (0: packed, 16 or 4 bytes a pixel), with
+ * RGBA as 4 floats a pixel. buf must be float-aligned, row_bytes a
+ * multiple of 4 and at least the packed row; NULL goes back to the
+ * renderer's own buffer. The buffer must hold height rows and outlive its
+ * use; ec_render_output then returns buf. Pixels outside the image (the
+ * row padding) are never touched. Allocates nothing; EC_EBADSTATE while a
+ * call runs on r. */
+EC_API ec_status ec_render_set_output(ec_render *r, uint32_t which,
+                                      float *buf, size_t row_bytes);
 
 /* The renderer's output buffer for one EC_OUT_* bit (row-major, y = 0 the
  * top row), or NULL if not requested. Valid until the next run or destroy. */

@@ -241,5 +241,5 @@ EC__PIN(settings, sizeof(ec_settings) == 80 &&
 EC__PIN(camera, sizeof(ec_camera) == 40);
 EC__PIN(level_stats, sizeof(ec_level_stats) == 40);
 EC__PIN(frame_stats, sizeof(ec_frame_stats) == 728);
-EC__PIN(level_info, sizeof(ec_level_info) == 104);
+EC__PIN(level_info, sizeof(ec_level_info) == 136);
 #endif

@@ -89,6 +89,7 @@ typedef struct ec__frame {
     int32_t w, h;
     float *rgba, *z, *s;   /* outputs (NULL if not requested) */
     float *alpha;
+    size_t rgba_rs, z_rs, s_rs, alpha_rs; /* their row strides, floats */
     float *dv, *db;        /* per pixel: corridor lengths, or the paper's
                               voxel-/block-wise depths */
     float *dirs;           /* progressive: unit direction of each cast ray

@@ -27,7 +27,9 @@ struct ec_render {
     int32_t w, h;
     uint32_t outputs, methods;
     int32_t n_threads;
-    float *rgba, *z, *s, *a;
+    float *rgba, *z, *s, *a;   /* the outputs written: own or the caller's */
+    float *own[4];         /* the renderer's own rgba, z, s, a buffers */
+    size_t rs[4];          /* row strides of rgba, z, s, a in floats */
     float *dv, *db, *dirs;
     int32_t *kfirst;
     ec__class cls;
@@ -62,8 +64,10 @@ static ec_status busy_fail(const ec_render *r, const char *what)
         "set_tf: renderer in use (a render is running on it: from another "
         "thread, or this is its own level callback)",
         "destroy: renderer in use (a render is running on it: from another "
-        "thread, or this is its own level callback)"};
-    int i = what[0] == 'r' ? 0 : what[0] == 's' ? 1 : 2;
+        "thread, or this is its own level callback)",
+        "set_output: renderer in use (a render is running on it: from "
+        "another thread, or this is its own level callback)"};
+    int i = what[0] == 'r' ? 0 : what[0] == 's' ? 1 : what[0] == 'd' ? 2 : 3;
     if (r->ctx->error_fn)
         r->ctx->error_fn(r->ctx->error_user, EC_EBADSTATE, msg[i]);
     return EC_EBADSTATE;
@@ -137,10 +141,8 @@ void ec_settings_init_size(ec_settings *out, size_t size)
 static void free_buffers(ec_render *r)
 {
     const ec_ctx *c = r->ctx;
-    ec__free(c, r->rgba);
-    ec__free(c, r->z);
-    ec__free(c, r->s);
-    ec__free(c, r->a);
+    int k;
+    for (k = 0; k < 4; k++) ec__free(c, r->own[k]);
     ec__free(c, r->dv);
     ec__free(c, r->db);
     ec__free(c, r->dirs);
@@ -257,6 +259,12 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         ec__dist_alloc(&tc, pyr, r->n_threads, &r->dist) != EC_OK)
         goto oom;
     r->bytes = (size_t)b.used;
+    r->own[0] = r->rgba;
+    r->own[1] = r->z;
+    r->own[2] = r->s;
+    r->own[3] = r->a;
+    r->rs[0] = 4 * (size_t)r->w;
+    r->rs[1] = r->rs[2] = r->rs[3] = (size_t)r->w;
     st = ec__pool_create(ctx, r->n_threads, &r->pool);
     if (st != EC_OK) {
         int32_t nt = r->n_threads;
@@ -272,6 +280,10 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     *out = r;
     return EC_OK;
 oom:
+    r->own[0] = r->rgba;
+    r->own[1] = r->z;
+    r->own[2] = r->s;
+    r->own[3] = r->a;
     free_buffers(r);
     ec__free(ctx, r);
     if (b.over)
@@ -298,6 +310,50 @@ ec_status ec_render_destroy(ec_render *r)
 const char *ec_render_last_error(const ec_render *r)
 {
     return r ? r->msg : "";
+}
+
+ec_status ec_render_set_output(ec_render *r, uint32_t which, float *buf,
+                               size_t row_bytes)
+{
+    static const uint32_t bits[4] = {EC_OUT_RGBA, EC_OUT_DEPTH, EC_OUT_SKIP,
+                                     EC_OUT_ALPHA};
+    float **cur[4];
+    size_t ch, packed;
+    int k;
+    ec_status s = EC_OK;
+    if (!r) return EC_EINVAL;
+    if (!ec__flag_try(&r->busy)) return busy_fail(r, "output");
+    cur[0] = &r->rgba;
+    cur[1] = &r->z;
+    cur[2] = &r->s;
+    cur[3] = &r->a;
+    for (k = 0; k < 4 && bits[k] != which; k++) {}
+    if (k == 4) {
+        s = R_FAIL(r, EC_EINVAL, "set_output: which must be one EC_OUT_* bit");
+    } else if (!(r->outputs & which)) {
+        s = R_FAIL(r, EC_EINVAL,
+                   "set_output: output 0x%x not requested at create time",
+                   (unsigned)which);
+    } else {
+        ch = k == 0 ? 4 : 1;
+        packed = ch * (size_t)r->w * sizeof(float);
+        if (!buf) {
+            *cur[k] = r->own[k];
+            r->rs[k] = ch * (size_t)r->w;
+        } else if (((uintptr_t)buf % sizeof(float)) != 0 ||
+                   (row_bytes != 0 &&
+                    (row_bytes < packed || row_bytes % sizeof(float) != 0))) {
+            s = R_FAIL(r, EC_EINVAL,
+                       "set_output: buffer not float-aligned, or row stride "
+                       "%zu not a multiple of 4 of at least %zu bytes",
+                       row_bytes, packed);
+        } else {
+            *cur[k] = buf;
+            r->rs[k] = (row_bytes ? row_bytes : packed) / sizeof(float);
+        }
+    }
+    ec__flag_clear(&r->busy);
+    return s;
 }
 
 const float *ec_render_output(const ec_render *r, uint32_t which)
@@ -430,17 +486,20 @@ typedef struct level_job {
     int32_t pass;          /* 0 ideal pre-pass, 1 render */
 } level_job;
 
-static void put(const ec__frame *fr, size_t i, const ec__ray_out *o)
+static void put(const ec__frame *fr, int32_t x, int32_t y,
+                const ec__ray_out *o)
 {
+    size_t xs = (size_t)x, ys = (size_t)y;
     if (fr->rgba) {
-        fr->rgba[4 * i + 0] = o->rgba[0];
-        fr->rgba[4 * i + 1] = o->rgba[1];
-        fr->rgba[4 * i + 2] = o->rgba[2];
-        fr->rgba[4 * i + 3] = o->rgba[3];
+        float *p = fr->rgba + ys * fr->rgba_rs + 4 * xs;
+        p[0] = o->rgba[0];
+        p[1] = o->rgba[1];
+        p[2] = o->rgba[2];
+        p[3] = o->rgba[3];
     }
-    if (fr->z) fr->z[i] = o->z;
-    if (fr->s) fr->s[i] = o->s;
-    if (fr->alpha) fr->alpha[i] = o->rgba[3];
+    if (fr->z) fr->z[ys * fr->z_rs + xs] = o->z;
+    if (fr->s) fr->s[ys * fr->s_rs + xs] = o->s;
+    if (fr->alpha) fr->alpha[ys * fr->alpha_rs + xs] = o->rgba[3];
 }
 
 static double sin_between(const float a[3], const float b[3])
@@ -595,7 +654,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         break;
     }
     }
-    put(fr, i, &o);
+    put(fr, x, y, &o);
     ws->rays++;
     ws->samples += o.samples;
     if (o.k_stop > ray.k_in)
@@ -627,13 +686,15 @@ static void fill_preview(ec_render *r, int32_t s)
     int32_t x, y;
     for (y = 0; y < r->h; y++)
         for (x = 0; x < r->w; x++) {
-            size_t i = (size_t)y * r->w + x, j;
+            size_t xs = (size_t)x, ys = (size_t)y;
+            size_t xj = (size_t)(x - x % s), yj = (size_t)(y - y % s);
             if (x % s == 0 && y % s == 0) continue;
-            j = (size_t)(y - y % s) * r->w + (size_t)(x - x % s);
-            if (r->rgba) ec_memcpy(r->rgba + 4 * i, r->rgba + 4 * j, 16);
-            if (r->z) r->z[i] = r->z[j];
-            if (r->s) r->s[i] = r->s[j];
-            if (r->a) r->a[i] = r->a[j];
+            if (r->rgba)
+                ec_memcpy(r->rgba + ys * r->rs[0] + 4 * xs,
+                          r->rgba + yj * r->rs[0] + 4 * xj, 16);
+            if (r->z) r->z[ys * r->rs[1] + xs] = r->z[yj * r->rs[1] + xj];
+            if (r->s) r->s[ys * r->rs[2] + xs] = r->s[yj * r->rs[2] + xj];
+            if (r->a) r->a[ys * r->rs[3] + xs] = r->a[yj * r->rs[3] + xj];
         }
 }
 
@@ -849,6 +910,10 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     fr->z = r->z;
     fr->s = r->s;
     fr->alpha = r->a;
+    fr->rgba_rs = r->rs[0];
+    fr->z_rs = r->rs[1];
+    fr->s_rs = r->rs[2];
+    fr->alpha_rs = r->rs[3];
     fr->dv = r->dv;
     fr->db = r->db;
     fr->dirs = r->dirs;
@@ -1060,6 +1125,10 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
             info.depth = r->z;
             info.skip = r->s;
             info.alpha = r->a;
+            info.rgba_stride = r->rs[0] * sizeof(float);
+            info.depth_stride = r->rs[1] * sizeof(float);
+            info.skip_stride = r->rs[2] * sizeof(float);
+            info.alpha_stride = r->rs[3] * sizeof(float);
             info.stats = *ls;
             ec__fpu_leave(fpu);
             ret = fn(user, &info);

@@ -690,6 +690,113 @@ static void test_old_structs(void **state)
     ec_ctx_destroy(ctx);
 }
 
+/* Caller-provided output buffers with a row stride: the image is the
+ * renderer's own, bit for bit, the padding is untouched, the level
+ * callback sees the caller's buffer and stride, and NULL goes back. */
+typedef struct out_seen {
+    const float *rgba;
+    size_t stride;
+    int calls;
+} out_seen;
+
+static int32_t out_cb(void *user, const ec_level_info *info)
+{
+    out_seen *o = user;
+    o->rgba = info->rgba;
+    o->stride = info->rgba_stride;
+    o->calls++;
+    return 0;
+}
+
+static void test_set_output(void **state)
+{
+    enum { N = 12, W = 9, H = 7, PADF = 3 };
+    static uint8_t v[N * N * N];
+    const size_t rs = 4 * W + PADF, zs = W + PADF; /* floats a row */
+    float *rgba = malloc(sizeof(float) * rs * H);
+    float *z = malloc(sizeof(float) * zs * H);
+    float own_rgba[4 * W * H], own_z[W * H];
+    ec_ctx *ctx = NULL;
+    ec_volume_desc d;
+    ec_volume *vol = NULL;
+    ec_pyramid *pyr = NULL;
+    ec_tf *tf = NULL;
+    ec_render *r = NULL;
+    ec_render_desc rd;
+    ec_camera cam;
+    ec_settings st;
+    out_seen seen;
+    int i, x, y;
+    (void)state;
+    assert_non_null(rgba);
+    assert_non_null(z);
+    for (i = 0; i < N * N * N; i++) v[i] = (uint8_t)((i * 2654435761u) >> 24);
+    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
+    u8_desc(&d, v, N, N, N);
+    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
+    assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
+                     EC_OK);
+    ec_render_desc_init(&rd);
+    rd.width = W;
+    rd.height = H;
+    rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH;
+    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
+    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    cam_at(&cam, 5.5f, 5.5f, -8.0f);
+    ec_settings_init(&st);
+    st.ns = 4;
+    assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    memcpy(own_rgba, ec_render_output(r, EC_OUT_RGBA), sizeof own_rgba);
+    memcpy(own_z, ec_render_output(r, EC_OUT_DEPTH), sizeof own_z);
+
+    for (i = 0; i < (int)(rs * H); i++) rgba[i] = -7.0f;
+    for (i = 0; i < (int)(zs * H); i++) z[i] = -7.0f;
+    assert_int_equal(ec_render_set_output(r, EC_OUT_RGBA, rgba,
+                                          rs * sizeof(float)), EC_OK);
+    assert_int_equal(ec_render_set_output(r, EC_OUT_DEPTH, z,
+                                          zs * sizeof(float)), EC_OK);
+    memset(&seen, 0, sizeof seen);
+    assert_int_equal(ec_render_run(r, &cam, &st, out_cb, &seen, NULL), EC_OK);
+    assert_true(seen.calls == 3 && seen.rgba == rgba &&
+                seen.stride == rs * sizeof(float));
+    assert_ptr_equal(ec_render_output(r, EC_OUT_RGBA), rgba);
+    for (y = 0; y < H; y++) {
+        assert_memory_equal(rgba + (size_t)y * rs, own_rgba + 4 * W * y,
+                            4 * W * sizeof(float));
+        assert_memory_equal(z + (size_t)y * zs, own_z + W * y,
+                            W * sizeof(float));
+        for (x = 0; x < PADF; x++) {
+            assert_true(rgba[(size_t)y * rs + 4 * W + (size_t)x] == -7.0f);
+            assert_true(z[(size_t)y * zs + W + (size_t)x] == -7.0f);
+        }
+    }
+    /* refusals */
+    assert_int_equal(ec_render_set_output(r, EC_OUT_SKIP, z, 0), EC_EINVAL);
+    assert_int_equal(ec_render_set_output(r, EC_OUT_RGBA | EC_OUT_DEPTH, z, 0),
+                     EC_EINVAL);
+    assert_int_equal(ec_render_set_output(r, EC_OUT_DEPTH, z,
+                                          (W - 1) * sizeof(float)), EC_EINVAL);
+    assert_int_equal(ec_render_set_output(r, EC_OUT_DEPTH, z, W * 4 + 2),
+                     EC_EINVAL);
+    assert_int_equal(ec_render_set_output(r, EC_OUT_DEPTH,
+                                          (float *)(void *)((char *)z + 2), 0),
+                     EC_EINVAL);
+    /* back to the renderer's own buffers */
+    assert_int_equal(ec_render_set_output(r, EC_OUT_RGBA, NULL, 0), EC_OK);
+    assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
+    assert_true(ec_render_output(r, EC_OUT_RGBA) != rgba);
+    assert_memory_equal(ec_render_output(r, EC_OUT_RGBA), own_rgba,
+                        sizeof own_rgba);
+    assert_int_equal(ec_render_destroy(r), EC_OK);
+    ec_tf_destroy(tf);
+    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(vol), EC_OK);
+    ec_ctx_destroy(ctx);
+    free(rgba);
+    free(z);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -701,6 +808,7 @@ int main(void)
         cmocka_unit_test(test_camera_ray),
         cmocka_unit_test(test_param_bounds),
         cmocka_unit_test(test_old_structs),
+        cmocka_unit_test(test_set_output),
 #if HAVE_MMAP && EC_HAVE_SIMD && (SIZE_MAX > 0xffffffffu)
         cmocka_unit_test(test_isa_reported),
 #endif
