@@ -84,7 +84,7 @@ IO_LIBS += $(shell $(PKG_CONFIG) --libs zlib)
 IO_PC += zlib
 endif
 
-# DICOM series reader (src/io_dicom.cc, C++ on GDCM). GDCM ships CMake
+# DICOM series reader (src/io/dicom.cc, C++ on GDCM). GDCM ships CMake
 # files but no pkg-config file: found by a compile-and-link probe, once.
 GDCM_INC ?= $(firstword $(wildcard /usr/include/gdcm-3.* /usr/local/include/gdcm-3.*))
 GDCM_LIBS ?= -lgdcmMSFF -lgdcmDICT -lgdcmIOD -lgdcmDSED -lgdcmCommon
@@ -118,11 +118,11 @@ CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
             src/classify.c src/distance.c src/march.c src/corridor.c \
             src/render.c src/sched.c src/cpu.c src/simd/dispatch.c \
             $(SIMD_SRC)
-IO_SRC := src/io_png.c src/io_exr.c src/io_nrrd.c src/io_text.c src/io_path.c
+IO_SRC := src/io/png.c src/io/exr.c src/io/nrrd.c src/io/text.c src/io/path.c
 ifeq ($(WITH_DICOM),1)
-IO_CXX_SRC := src/io_dicom.cc
+IO_CXX_SRC := src/io/dicom.cc
 else
-IO_SRC += src/io_dicom_off.c
+IO_SRC += src/io/dicom_off.c
 IO_CXX_SRC :=
 endif
 LIB_SRC := $(CORE_SRC) $(IO_SRC)
@@ -156,11 +156,11 @@ features:
 	      "DICOM $(if $(filter 1,$(WITH_DICOM)),on,OFF (GDCM not found: apt-get install libgdcm-dev))," \
 	      "threads $(if $(filter 1,$(EC_THREADS)),on,off)"
 
-$(O)/obj/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
+$(O)/obj/src/io/%.o: src/io/%.c include/ec_io.h include/endocast.h src/io/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -c $< -o $@
 
-$(O)/pic/src/io_%.o: src/io_%.c include/ec_io.h include/endocast.h src/io_internal.h
+$(O)/pic/src/io/%.o: src/io/%.c include/ec_io.h include/endocast.h src/io/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -fPIC -c $< -o $@
 
@@ -171,11 +171,11 @@ endif
 CXX_FLAGS = $(CXXWARN) $(OPT) -fvisibility=hidden -Iinclude -Isrc -DEC_BUILD \
             $(DICOM_CXXFLAGS) $(IO_CFLAGS) $(CFLAGS)
 
-$(O)/obj/src/%.o: src/%.cc include/ec_io.h include/endocast.h src/io_internal.h
+$(O)/obj/src/io/%.o: src/io/%.cc include/ec_io.h include/endocast.h src/io/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXX_FLAGS) -c $< -o $@
 
-$(O)/pic/src/%.o: src/%.cc include/ec_io.h include/endocast.h src/io_internal.h
+$(O)/pic/src/io/%.o: src/io/%.cc include/ec_io.h include/endocast.h src/io/io_internal.h
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXX_FLAGS) -fPIC -c $< -o $@
 

@@ -9,7 +9,7 @@
 #include "ec_io.h"
 
 /* printf-style message into msg (msg_size bytes); nothing if msg is NULL or
- * msg_size is 0. Defined in io_text.c. */
+ * msg_size is 0. Defined in text.c. */
 void ec__io_msg(char *msg, size_t msg_size, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
@@ -24,13 +24,13 @@ enum { LINE_OK = 1, LINE_EOF = 0, LINE_LONG = -1, LINE_ERR = -2,
  * removed; cap bytes with the NUL). LINE_EOF only when nothing at all was
  * read, LINE_NUL when the line holds a NUL byte. On LINE_LONG the rest of
  * the line is consumed when swallow is non-zero (so that a caller can go
- * on counting lines), else left unread. Defined in io_text.c. */
+ * on counting lines), else left unread. Defined in text.c. */
 int ec__io_read_line(FILE *f, char *buf, size_t cap, int swallow);
 
 /* Resolves reader options: NULL or a short struct_size gives the defaults
  * for the missing fields, a NULL allocator the libc one. EC_EINVAL (with
  * a message) for an unusable struct_size, a half-set allocator or a
- * negative limit. Defined in io_text.c. */
+ * negative limit. Defined in text.c. */
 ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,
                          const char *who, char *msg, size_t msg_size);
 
