@@ -257,6 +257,8 @@ check-python: $(TOOLS)
 	    install -q --disable-pip-version-check ./python pytest; \
 	$(PY_VENV)/bin/python -m pip install -q --disable-pip-version-check \
 	    pynrrd openexr || echo "python: pynrrd/OpenEXR not installable: their tests skip"; \
+	$(PY_VENV)/bin/python -m pip install -q --disable-pip-version-check \
+	    scipy scikit-image || echo "python: scipy/scikit-image not installable: the endocast-path tests skip"; \
 	cd python/tests && ENDOCAST_TOOLS=$(abspath $(O)) $(PY_VENV)/bin/python \
 	    -m pytest -q -p no:cacheprovider .; \
 	echo "check-python: passed in $$(( $$(date +%s) - t0 )) s"

@@ -75,6 +75,13 @@ static void libc_free(void *user, void *p)
     free(p);
 }
 
+void ec__libc_allocator(ec_allocator *a)
+{
+    a->alloc = libc_alloc;
+    a->free = libc_free;
+    a->user = NULL;
+}
+
 int ec__mul_ok(size_t a, size_t b, size_t *out)
 {
     if (a != 0 && b > SIZE_MAX / a) return 0;
@@ -151,11 +158,7 @@ ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out)
         return EC_EINVAL;
     if (d.max_dim < 0) return EC_EINVAL;
     a = d.allocator;
-    if (!a.alloc) {
-        a.alloc = libc_alloc;
-        a.free = libc_free;
-        a.user = NULL;
-    }
+    if (!a.alloc) ec__libc_allocator(&a);
     ctx = (ec_ctx *)a.alloc(a.user, sizeof *ctx, EC_ALIGN);
     if (!ctx) return EC_ENOMEM;
     ec_memset(ctx, 0, sizeof *ctx);

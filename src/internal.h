@@ -75,6 +75,9 @@ struct ec_ctx {
  * size. Nothing is written when size < sizeof(size_t). */
 void ec__init_copy(void *dst, size_t size, const void *full, size_t full_size);
 
+/* The default allocator: posix_memalign and free. */
+void ec__libc_allocator(ec_allocator *a);
+
 void *ec__alloc(const ec_ctx *ctx, size_t size);
 void *ec__calloc(const ec_ctx *ctx, size_t n, size_t size);
 void ec__free(const ec_ctx *ctx, void *p);

@@ -41,6 +41,45 @@ static void u8_desc(ec_volume_desc *d, const uint8_t *v, int32_t nx,
     d->data = v;
 }
 
+/* A small scene: ctx, u8 volume, pyramid, TF and a renderer with its TF
+ * set; scene_close destroys it in order, checking every status. */
+typedef struct scene {
+    ec_ctx *ctx;
+    ec_volume *vol;
+    ec_pyramid *pyr;
+    ec_tf *tf;
+    ec_render *r;
+} scene;
+
+static void scene_open(scene *sc, const uint8_t *v, int32_t n, int32_t w,
+                       int32_t h, uint32_t outputs)
+{
+    ec_volume_desc d;
+    ec_render_desc rd;
+    memset(sc, 0, sizeof *sc);
+    assert_int_equal(ec_ctx_create(NULL, &sc->ctx), EC_OK);
+    u8_desc(&d, v, n, n, n);
+    assert_int_equal(ec_volume_create(sc->ctx, &d, &sc->vol), EC_OK);
+    assert_int_equal(ec_pyramid_build(sc->ctx, sc->vol, 0, &sc->pyr), EC_OK);
+    assert_int_equal(ec_tf_create_from_nodes(sc->ctx, nodes3, 3, 0, 0.0f, &sc->tf),
+                     EC_OK);
+    ec_render_desc_init(&rd);
+    rd.width = w;
+    rd.height = h;
+    rd.outputs = outputs;
+    assert_int_equal(ec_render_create(sc->ctx, sc->pyr, &rd, &sc->r), EC_OK);
+    assert_int_equal(ec_render_set_tf(sc->r, sc->tf), EC_OK);
+}
+
+static void scene_close(scene *sc)
+{
+    assert_int_equal(ec_render_destroy(sc->r), EC_OK);
+    ec_tf_destroy(sc->tf);
+    assert_int_equal(ec_pyramid_destroy(sc->pyr), EC_OK);
+    assert_int_equal(ec_volume_destroy(sc->vol), EC_OK);
+    ec_ctx_destroy(sc->ctx);
+}
+
 /* A volume used by a pyramid, a pyramid used by a renderer: their destroy
  * calls return EC_EBADSTATE and leave them working. */
 static void test_destroy_in_use(void **state)
@@ -399,25 +438,10 @@ static void test_isa_reported(void **state)
 static void test_check_agrees_with_run(void **state)
 {
     static uint8_t v[8] = {0, 50, 100, 150, 200, 250, 30, 90};
-    ec_ctx *ctx = NULL;
-    ec_volume_desc d;
-    ec_volume *vol = NULL;
-    ec_pyramid *pyr = NULL;
-    ec_tf *tf = NULL;
-    ec_render *r = NULL;
-    ec_render_desc rd;
+    scene sc;
     int k;
     (void)state;
-    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
-    u8_desc(&d, v, 2, 2, 2);
-    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
-    assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
-    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
-                     EC_OK);
-    ec_render_desc_init(&rd);
-    rd.width = rd.height = 2;
-    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
-    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    scene_open(&sc, v, 2, 2, 2, 0);
     for (k = 0; k < 6; k++) {
         ec_camera cam;
         ec_settings st;
@@ -429,16 +453,12 @@ static void test_check_agrees_with_run(void **state)
         if (k == 3) st.step = 1e-6f;            /* too small */
         if (k == 4) cam.forward[2] = 0.0f;      /* zero forward */
         if (k == 5) st.t_max = 1e-40f;          /* denormal: no limit */
-        c = ec_render_check(r, &cam, &st);
-        run = ec_render_run(r, &cam, &st, NULL, NULL, NULL);
+        c = ec_render_check(sc.r, &cam, &st);
+        run = ec_render_run(sc.r, &cam, &st, NULL, NULL, NULL);
         if (c != run)
             fail_msg("case %d: check %d, run %d", k, (int)c, (int)run);
     }
-    assert_int_equal(ec_render_destroy(r), EC_OK);
-    ec_tf_destroy(tf);
-    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
-    assert_int_equal(ec_volume_destroy(vol), EC_OK);
-    ec_ctx_destroy(ctx);
+    scene_close(&sc);
 }
 
 /* ec_camera_ray gives the renderer's ray directions (ec__camera_dir after
@@ -613,13 +633,7 @@ static void test_old_structs(void **state)
     const size_t old = offsetof(ec_settings, gradient); /* before gradient */
     ec_settings full;
     unsigned char buf[256];
-    ec_ctx *ctx = NULL;
-    ec_volume_desc d;
-    ec_volume *vol = NULL;
-    ec_pyramid *pyr = NULL;
-    ec_tf *tf = NULL;
-    ec_render *r = NULL;
-    ec_render_desc rd;
+    scene sc;
     ec_camera cam;
     float img[2][4 * 9];
     (void)state;
@@ -666,28 +680,15 @@ static void test_old_structs(void **state)
     }
 
     /* the short settings render as the defaults do */
-    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
-    u8_desc(&d, v, 2, 2, 2);
-    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
-    assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
-    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
-                     EC_OK);
-    ec_render_desc_init(&rd);
-    rd.width = rd.height = 3;
-    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
-    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    scene_open(&sc, v, 2, 3, 3, 0);
     cam_at(&cam, 0.5f, 0.5f, -3.0f);
     memset(&ps.s.gradient, 0x7f, sizeof ps.s.gradient); /* not the caller's */
-    assert_int_equal(ec_render_run(r, &cam, &ps.s, NULL, NULL, NULL), EC_OK);
-    memcpy(img[0], ec_render_output(r, EC_OUT_RGBA), sizeof img[0]);
-    assert_int_equal(ec_render_run(r, &cam, &full, NULL, NULL, NULL), EC_OK);
-    memcpy(img[1], ec_render_output(r, EC_OUT_RGBA), sizeof img[1]);
+    assert_int_equal(ec_render_run(sc.r, &cam, &ps.s, NULL, NULL, NULL), EC_OK);
+    memcpy(img[0], ec_render_output(sc.r, EC_OUT_RGBA), sizeof img[0]);
+    assert_int_equal(ec_render_run(sc.r, &cam, &full, NULL, NULL, NULL), EC_OK);
+    memcpy(img[1], ec_render_output(sc.r, EC_OUT_RGBA), sizeof img[1]);
     assert_memory_equal(img[0], img[1], sizeof img[0]);
-    assert_int_equal(ec_render_destroy(r), EC_OK);
-    ec_tf_destroy(tf);
-    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
-    assert_int_equal(ec_volume_destroy(vol), EC_OK);
-    ec_ctx_destroy(ctx);
+    scene_close(&sc);
 }
 
 /* Caller-provided output buffers with a row stride: the image is the
@@ -716,13 +717,8 @@ static void test_set_output(void **state)
     float *rgba = malloc(sizeof(float) * rs * H);
     float *z = malloc(sizeof(float) * zs * H);
     float own_rgba[4 * W * H], own_z[W * H];
-    ec_ctx *ctx = NULL;
-    ec_volume_desc d;
-    ec_volume *vol = NULL;
-    ec_pyramid *pyr = NULL;
-    ec_tf *tf = NULL;
-    ec_render *r = NULL;
-    ec_render_desc rd;
+    scene sc;
+    ec_render *r;
     ec_camera cam;
     ec_settings st;
     out_seen seen;
@@ -731,18 +727,8 @@ static void test_set_output(void **state)
     assert_non_null(rgba);
     assert_non_null(z);
     for (i = 0; i < N * N * N; i++) v[i] = (uint8_t)((i * 2654435761u) >> 24);
-    assert_int_equal(ec_ctx_create(NULL, &ctx), EC_OK);
-    u8_desc(&d, v, N, N, N);
-    assert_int_equal(ec_volume_create(ctx, &d, &vol), EC_OK);
-    assert_int_equal(ec_pyramid_build(ctx, vol, 0, &pyr), EC_OK);
-    assert_int_equal(ec_tf_create_from_nodes(ctx, nodes3, 3, 0, 0.0f, &tf),
-                     EC_OK);
-    ec_render_desc_init(&rd);
-    rd.width = W;
-    rd.height = H;
-    rd.outputs = EC_OUT_RGBA | EC_OUT_DEPTH;
-    assert_int_equal(ec_render_create(ctx, pyr, &rd, &r), EC_OK);
-    assert_int_equal(ec_render_set_tf(r, tf), EC_OK);
+    scene_open(&sc, v, N, W, H, EC_OUT_RGBA | EC_OUT_DEPTH);
+    r = sc.r;
     cam_at(&cam, 5.5f, 5.5f, -8.0f);
     ec_settings_init(&st);
     st.ns = 4;
@@ -788,11 +774,7 @@ static void test_set_output(void **state)
     assert_true(ec_render_output(r, EC_OUT_RGBA) != rgba);
     assert_memory_equal(ec_render_output(r, EC_OUT_RGBA), own_rgba,
                         sizeof own_rgba);
-    assert_int_equal(ec_render_destroy(r), EC_OK);
-    ec_tf_destroy(tf);
-    assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
-    assert_int_equal(ec_volume_destroy(vol), EC_OK);
-    ec_ctx_destroy(ctx);
+    scene_close(&sc);
     free(rgba);
     free(z);
 }

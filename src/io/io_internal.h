@@ -34,6 +34,9 @@ int ec__io_read_line(FILE *f, char *buf, size_t cap, int swallow);
 ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,
                          const char *who, char *msg, size_t msg_size);
 
+/* The core's default allocator (ctx.c): posix_memalign and free. */
+void ec__libc_allocator(ec_allocator *a);
+
 /* Allocation through resolved options (64-byte aligned; size 0 allowed). */
 void *ec__io_alloc(const ec_io_read_options *o, size_t size);
 void ec__io_free(const ec_io_read_options *o, void *p);

@@ -30,21 +30,6 @@ void ec__io_msg(char *msg, size_t msg_size, const char *fmt, ...)
 }
 /* ------------------------------------------------------ reader options */
 
-static void *io_libc_alloc(void *user, size_t size, size_t align)
-{
-    void *p = NULL;
-    (void)user;
-    if (align < sizeof(void *)) align = sizeof(void *);
-    if (posix_memalign(&p, align, size ? size : 1) != 0) return NULL;
-    return p;
-}
-
-static void io_libc_free(void *user, void *p)
-{
-    (void)user;
-    free(p);
-}
-
 void ec_io_read_options_init_size(ec_io_read_options *out, size_t size)
 {
     ec_io_read_options d;
@@ -88,11 +73,8 @@ ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,
         ec__io_msg(msg, msg_size, "%s: negative limit in the options", who);
         return EC_EINVAL;
     }
-    if (o->allocator.alloc == NULL) {
-        o->allocator.alloc = io_libc_alloc;
-        o->allocator.free = io_libc_free;
-        o->allocator.user = NULL;
-    }
+    if (o->allocator.alloc == NULL)
+        ec__libc_allocator(&o->allocator);
     return EC_OK;
 }
 

@@ -10,7 +10,9 @@ points are (x, y, z) in mm. Quick use::
     out.rgba   # (256, 256, 4) float32, premultiplied
 
 The object API (Volume, Pyramid, TransferFunction, Renderer) keeps the
-pyramid and renderer for a fly-through. Every library status other than
+pyramid and renderer for a fly-through. ``plan_path`` (module
+``endocast.path``, command ``endocast-path``; needs scipy and scikit-image)
+plans a camera path along a lumen. Every library status other than
 EC_OK raises an EndocastError subclass carrying the library's message.
 
 The C library's functions and constants are reachable as ``endocast.lib``
@@ -33,6 +35,7 @@ from ._core import (GRADIENTS, INTERPS, ISAS, METHODS, OUTPUTS, PRECISIONS,
                     TransferFunction, Volume, method_value)
 from ._io import NrrdVolume, io_features, read_nrrd, read_path, read_tf
 from ._render import CLI_DEFAULTS, RenderResult, render
+from .path import PathError, plan_path
 
 __version__: str = ffi.string(lib.ec_version_string()).decode()
 
@@ -64,9 +67,9 @@ __all__ = [
     "FileError", "FormatError", "FrameStats", "GRADIENTS", "INTERPS", "ISAS",
     "InvalidArgument", "LevelCallback", "LevelInfo", "LevelStats", "METHODS",
     "NoTransferFunction", "NonFinite", "NrrdVolume", "OUTPUTS", "OutOfMemory",
-    "Overflow", "PRECISIONS", "Pyramid", "RenderResult", "Renderer",
+    "Overflow", "PRECISIONS", "PathError", "Pyramid", "RenderResult", "Renderer",
     "SETTINGS_ALIASES", "SETTINGS_FIELDS", "ThreadError", "TransferFunction",
     "Unsupported", "Volume", "CLI_DEFAULTS", "ffi", "io_features", "isa_best",
-    "isa_supported", "lib", "method_value", "read_nrrd", "read_path",
+    "isa_supported", "lib", "method_value", "plan_path", "read_nrrd", "read_path",
     "read_tf", "render", "status_str", "version",
 ]
