@@ -94,7 +94,7 @@ WITH_DICOM := $(shell printf '\043include <gdcmImageReader.h>\n\043include <gdcm
 endif
 IO_CFLAGS += -DEC_WITH_DICOM=$(WITH_DICOM)
 ifeq ($(WITH_DICOM),1)
-DICOM_CXXFLAGS := -std=c++11 $(if $(GDCM_INC),-I$(GDCM_INC))
+DICOM_CXXFLAGS := -std=c++11 $(if $(GDCM_INC),-isystem $(GDCM_INC))
 IO_LIBS += $(GDCM_LIBS) -lstdc++
 endif
 

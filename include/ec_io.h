@@ -78,6 +78,11 @@ typedef struct ec_io_read_options {
     int32_t max_records;    /* text readers: most TF nodes or path
                                cameras; default 2^20 */
     uint32_t flags;         /* EC_IO_READ_* */
+    ec_ctx *ctx;            /* optional: with a ctx, the reader allocates
+                               with its allocator (unless allocator is
+                               set) and reports a failure as the core does:
+                               the ctx's last error and error hook get the
+                               message too */
 } ec_io_read_options;
 
 enum {

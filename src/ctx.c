@@ -82,6 +82,16 @@ void ec__libc_allocator(ec_allocator *a)
     a->user = NULL;
 }
 
+void ec__ctx_allocator(const ec_ctx *ctx, ec_allocator *a)
+{
+    *a = ctx->alloc;
+}
+
+void ec__ctx_report(ec_ctx *ctx, ec_status s, const char *msg)
+{
+    (void)ec__fail(ctx, ctx->msg, s, "%s", msg ? msg : "");
+}
+
 int ec__mul_ok(size_t a, size_t b, size_t *out)
 {
     if (a != 0 && b > SIZE_MAX / a) return 0;

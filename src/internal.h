@@ -77,6 +77,10 @@ void ec__init_copy(void *dst, size_t size, const void *full, size_t full_size);
 
 /* The default allocator: posix_memalign and free. */
 void ec__libc_allocator(ec_allocator *a);
+/* For the I/O part: the ctx's allocator, and a failure reported to the
+ * ctx (last error and hook). */
+void ec__ctx_allocator(const ec_ctx *ctx, ec_allocator *a);
+void ec__ctx_report(ec_ctx *ctx, ec_status s, const char *msg);
 
 void *ec__alloc(const ec_ctx *ctx, size_t size);
 void *ec__calloc(const ec_ctx *ctx, size_t n, size_t size);

@@ -1456,6 +1456,80 @@ static void test_reader_options(void **state)
     assert_true(g_msg[0] != '\0');
 }
 
+/* With a ctx in the options, a reader allocates with the ctx's allocator
+ * and reports a failure as the core does: the ctx's last error and hook
+ * get the message, also when the caller gives no message buffer. */
+typedef struct io_hook {
+    int calls;
+    ec_status last;
+    char msg[512];
+} io_hook;
+
+static void io_hook_fn(void *user, ec_status s, const char *msg)
+{
+    io_hook *h = (io_hook *)user;
+    h->calls++;
+    h->last = s;
+    snprintf(h->msg, sizeof h->msg, "%s", msg);
+}
+
+static void test_reader_ctx(void **state)
+{
+    char p[1024];
+    count_alloc c;
+    io_hook h;
+    ec_ctx_desc cd;
+    ec_ctx *ctx = NULL;
+    ec_io_read_options o;
+    ec_io_volume v;
+    float *nodes = NULL;
+    int32_t n = 0;
+    (void)state;
+    memset(&c, 0, sizeof c);
+    memset(&h, 0, sizeof h);
+    ec_ctx_desc_init(&cd);
+    cd.allocator.alloc = count_alloc_fn;
+    cd.allocator.free = count_free_fn;
+    cd.allocator.user = &c;
+    cd.error_fn = io_hook_fn;
+    cd.error_user = &h;
+    assert_int_equal(ec_ctx_create(&cd, &ctx), EC_OK);
+    ec_io_read_options_init(&o);
+    o.ctx = ctx;
+    tpath(p, sizeof p, "ctx.tf");
+    write_text(p, "0 0 0 0 0\n1 1 1 1 1\n");
+    c.allocs = c.frees = 0;
+    assert_int_equal(ec_io_read_tf(p, &o, &nodes, &n, NULL, 0), EC_OK);
+    assert_true(c.allocs >= 2); /* the line buffer and the nodes, the ctx's */
+    ec_io_free(&o, nodes);
+    assert_int_equal(c.allocs, c.frees);
+    assert_int_equal(h.calls, 0);
+    /* failures: hook and last error, with or without a message buffer */
+    write_text(p, "0 0 0 0 0\n1 1 1 1\n");
+    assert_int_equal(ec_io_read_tf(p, &o, &nodes, &n, NULL, 0), EC_EFORMAT);
+    assert_int_equal(h.calls, 1);
+    assert_int_equal(h.last, EC_EFORMAT);
+    assert_non_null(strstr(h.msg, "ctx.tf:2"));
+    assert_string_equal(ec_ctx_last_error(ctx), h.msg);
+    tpath(p, sizeof p, "no-such.nrrd");
+    assert_int_equal(read_counted(p, &o, &v), EC_EIO);
+    assert_int_equal(h.calls, 2);
+    assert_string_equal(h.msg, g_msg);
+    {
+        float cams[9] = {0, 0, 0, 0, 0, 1, 0, 0, 1}; /* up along forward */
+        float cams2[18];
+        float *fr = NULL;
+        memcpy(cams2, cams, sizeof cams);
+        memcpy(cams2 + 9, cams, sizeof cams);
+        cams2[11] = 5.0f;
+        assert_int_equal(ec_io_path_frames(cams2, 2, 4, &o, &fr, NULL, 0),
+                         EC_EINVAL);
+        assert_int_equal(h.calls, 3);
+    }
+    assert_int_equal(c.allocs, c.frees);
+    ec_ctx_destroy(ctx);
+}
+
 #if T_ZLIB
 /* A gzip bomb: 64 MiB of zeros (about 64 KiB compressed) under a header
  * that claims them, within max_bytes. */
@@ -1716,6 +1790,7 @@ int main(void)
         cmocka_unit_test(test_path),
         cmocka_unit_test(test_reader_options),
         cmocka_unit_test(test_path_frames),
+        cmocka_unit_test(test_reader_ctx),
         cmocka_unit_test(test_nrrd_data_file_rule),
 #if T_ZLIB
         cmocka_unit_test(test_gzip_bomb),

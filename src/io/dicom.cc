@@ -433,11 +433,9 @@ ec_status read_series(const char *dir, const ec_io_read_options &o,
 
 } // namespace
 
-extern "C" ec_status ec_io_read_dicom(const char *dir,
-                                      const ec_io_read_options *opt,
-                                      const char *series_uid,
-                                      ec_io_volume *out, char *msg,
-                                      size_t msg_size)
+static ec_status read_dicom(const char *dir, const ec_io_read_options *opt,
+                            const char *series_uid, ec_io_volume *out,
+                            char *msg, size_t msg_size)
 {
     ec_io_read_options o;
     ec_status st;
@@ -463,4 +461,16 @@ extern "C" ec_status ec_io_read_dicom(const char *dir,
         std::memset(out, 0, sizeof *out);
         return EC_EFORMAT;
     }
+}
+
+extern "C" ec_status ec_io_read_dicom(const char *dir,
+                                      const ec_io_read_options *opt,
+                                      const char *series_uid,
+                                      ec_io_volume *out, char *msg,
+                                      size_t msg_size)
+{
+    char local[EC__IO_MSG_LOCAL] = "";
+    char *m = msg && msg_size ? msg : local;
+    size_t ms = msg && msg_size ? msg_size : sizeof local;
+    return ec__io_report(opt, read_dicom(dir, opt, series_uid, out, m, ms), m);
 }

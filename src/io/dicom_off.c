@@ -13,13 +13,15 @@ ec_status ec_io_read_dicom(const char *dir, const ec_io_read_options *opt,
                            const char *series_uid, ec_io_volume *out,
                            char *msg, size_t msg_size)
 {
-    (void)opt;
     (void)series_uid;
     if (out != NULL)
         memset(out, 0, sizeof *out);
-    ec__io_msg(msg, msg_size,
+    char local[EC__IO_MSG_LOCAL] = "";
+    char *m = msg && msg_size ? msg : local;
+    size_t ms = msg && msg_size ? msg_size : sizeof local;
+    ec__io_msg(m, ms,
                "%s: DICOM input needs GDCM, which this build does not have "
                "(apt-get install libgdcm-dev and rebuild)",
                dir != NULL ? dir : "(null)");
-    return EC_EUNSUPPORTED;
+    return ec__io_report(opt, EC_EUNSUPPORTED, m);
 }

@@ -37,6 +37,20 @@ ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,
 /* The core's default allocator (ctx.c): posix_memalign and free. */
 void ec__libc_allocator(ec_allocator *a);
 
+/* The ctx's allocator, and a failure recorded as the ctx's last error and
+ * passed to its hook (ctx.c). */
+void ec__ctx_allocator(const ec_ctx *ctx, ec_allocator *a);
+void ec__ctx_report(ec_ctx *ctx, ec_status s, const char *msg);
+
+/* A reader's exit: a failure (st != EC_OK) is also reported to opt->ctx
+ * when there is one. Returns st. Defined in text.c. */
+ec_status ec__io_report(const ec_io_read_options *opt, ec_status st,
+                        const char *msg);
+
+/* The message buffer of a reader: the caller's, or local (n bytes) when
+ * the caller gave none, so that a ctx still gets the message. */
+#define EC__IO_MSG_LOCAL 512
+
 /* Allocation through resolved options (64-byte aligned; size 0 allowed). */
 void *ec__io_alloc(const ec_io_read_options *o, size_t size);
 void ec__io_free(const ec_io_read_options *o, void *p);

@@ -1177,8 +1177,8 @@ static int nrrd_i32_to_i16(unsigned char *d, size_t n, size_t *bad)
 
 /* ----------------------------------------------------------- public */
 
-ec_status ec_io_read_nrrd(const char *path, const ec_io_read_options *opt,
-                          ec_io_volume *out, char *msg, size_t msg_size)
+static ec_status read_nrrd(const char *path, const ec_io_read_options *opt,
+                           ec_io_volume *out, char *msg, size_t msg_size)
 {
     ec_io_read_options o;
     nrrd_hdr h;
@@ -1402,10 +1402,10 @@ static size_t nrrd_type_size(int32_t type)
     }
 }
 
-ec_status ec_io_read_raw(const char *path, const ec_io_read_options *opt,
-                         const int32_t dims[3], int32_t type,
-                         const float spacing[3], ec_io_volume *out, char *msg,
-                         size_t msg_size)
+static ec_status read_raw(const char *path, const ec_io_read_options *opt,
+                          const int32_t dims[3], int32_t type,
+                          const float spacing[3], ec_io_volume *out, char *msg,
+                          size_t msg_size)
 {
     ec_io_read_options o;
     nrrd_err e;
@@ -1522,6 +1522,27 @@ ec_status ec_io_read_raw(const char *path, const ec_io_read_options *opt,
     out->bytes = need;
     out->allocator = o.allocator;
     return EC_OK;
+}
+
+ec_status ec_io_read_nrrd(const char *path, const ec_io_read_options *opt,
+                          ec_io_volume *out, char *msg, size_t msg_size)
+{
+    char local[EC__IO_MSG_LOCAL] = "";
+    char *m = msg && msg_size ? msg : local;
+    size_t ms = msg && msg_size ? msg_size : sizeof local;
+    return ec__io_report(opt, read_nrrd(path, opt, out, m, ms), m);
+}
+
+ec_status ec_io_read_raw(const char *path, const ec_io_read_options *opt,
+                         const int32_t dims[3], int32_t type,
+                         const float spacing[3], ec_io_volume *out, char *msg,
+                         size_t msg_size)
+{
+    char local[EC__IO_MSG_LOCAL] = "";
+    char *m = msg && msg_size ? msg : local;
+    size_t ms = msg && msg_size ? msg_size : sizeof local;
+    return ec__io_report(opt, read_raw(path, opt, dims, type, spacing, out, m, ms),
+                         m);
 }
 
 void ec_io_volume_desc(const ec_io_volume *v, int32_t borrow,

@@ -169,9 +169,9 @@ static void span_eye(const double p[4][3], const double t[4], double u,
     }
 }
 
-ec_status ec_io_path_frames(const float *cams, int32_t n, int32_t frames,
-                            const ec_io_read_options *opt, float **out,
-                            char *msg, size_t msg_size)
+static ec_status path_frames(const float *cams, int32_t n, int32_t frames,
+                             const ec_io_read_options *opt, float **out,
+                             char *msg, size_t msg_size)
 {
     ec_io_read_options o;
     float *fr;
@@ -298,4 +298,14 @@ ec_status ec_io_path_frames(const float *cams, int32_t n, int32_t frames,
     ec__io_free(&o, q);
     *out = fr;
     return EC_OK;
+}
+
+ec_status ec_io_path_frames(const float *cams, int32_t n, int32_t frames,
+                            const ec_io_read_options *opt, float **out,
+                            char *msg, size_t msg_size)
+{
+    char local[EC__IO_MSG_LOCAL] = "";
+    char *m = msg && msg_size ? msg : local;
+    size_t ms = msg && msg_size ? msg_size : sizeof local;
+    return ec__io_report(opt, path_frames(cams, n, frames, opt, out, m, ms), m);
 }

@@ -73,9 +73,25 @@ ec_status ec__io_options(const ec_io_read_options *in, ec_io_read_options *o,
         ec__io_msg(msg, msg_size, "%s: negative limit in the options", who);
         return EC_EINVAL;
     }
-    if (o->allocator.alloc == NULL)
-        ec__libc_allocator(&o->allocator);
+    if (o->allocator.alloc == NULL) {
+        if (o->struct_size >= offsetof(ec_io_read_options, ctx) +
+                                  sizeof o->ctx &&
+            o->ctx != NULL)
+            ec__ctx_allocator(o->ctx, &o->allocator);
+        else
+            ec__libc_allocator(&o->allocator);
+    }
     return EC_OK;
+}
+
+ec_status ec__io_report(const ec_io_read_options *opt, ec_status st,
+                        const char *msg)
+{
+    if (st != EC_OK && opt != NULL &&
+        opt->struct_size >= offsetof(ec_io_read_options, ctx) + sizeof opt->ctx &&
+        opt->ctx != NULL)
+        ec__ctx_report(opt->ctx, st, msg);
+    return st;
 }
 
 void *ec__io_alloc(const ec_io_read_options *o, size_t size)
@@ -331,16 +347,25 @@ static ec_status text_read_records(const char *path,
 ec_status ec_io_read_tf(const char *path, const ec_io_read_options *opt,
                         float **nodes, int32_t *n, char *msg, size_t msg_size)
 {
-    return text_read_records(path, opt, 5, 1, 2, "transfer function", nodes,
-                             n, msg, msg_size);
+    char local[EC__IO_MSG_LOCAL] = "";
+    char *m = msg && msg_size ? msg : local;
+    size_t ms = msg && msg_size ? msg_size : sizeof local;
+    return ec__io_report(opt, text_read_records(path, opt, 5, 1, 2,
+                                                "transfer function", nodes, n,
+                                                m, ms),
+                         m);
 }
 
 ec_status ec_io_read_path(const char *path, const ec_io_read_options *opt,
                           float **cams, int32_t *n, char *msg,
                           size_t msg_size)
 {
-    return text_read_records(path, opt, 9, 0, 1, "camera path", cams, n, msg,
-                             msg_size);
+    char local[EC__IO_MSG_LOCAL] = "";
+    char *m = msg && msg_size ? msg : local;
+    size_t ms = msg && msg_size ? msg_size : sizeof local;
+    return ec__io_report(opt, text_read_records(path, opt, 9, 0, 1,
+                                                "camera path", cams, n, m, ms),
+                         m);
 }
 
 void ec_io_free(const ec_io_read_options *opt, void *p)
