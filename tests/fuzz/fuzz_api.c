@@ -8,6 +8,11 @@
  * (camera, settings, level callbacks that may cancel). Every call must
  * return a known status, a failure must leave a message, and:
  *   - ec_render_check gives the status and message ec_render_run gives;
+ *   - ec_camera_ray gives unit directions for the pixels of an accepted
+ *     frame and refuses pixels outside the image;
+ *   - an output rendered into the caller's buffer (ec_render_set_output,
+ *     with row padding) has the bits of the renderer's own buffer and
+ *     leaves the padding alone;
  *   - whenever a frame renders, brute force renders it again with the same
  *     settings, and every lossless method of the renderer's mask (block,
  *     ideal, progressive, distance) must give the same RGBA, A and Z bit
@@ -896,6 +901,83 @@ typedef struct scene {
     int alloc_fails; /* the allocator may refuse: memory errors allowed */
 } scene;
 
+/* The rays of a few pixels of an accepted camera, and pixels outside. */
+static void check_rays(src *s, const ec_camera *cam, int32_t w, int32_t h)
+{
+    int32_t k;
+    float d[3];
+    for (k = 0; k < 3; k++) {
+        int32_t x = k == 0 ? 0 : k == 1 ? w - 1 : (int32_t)below(s, (uint32_t)w);
+        int32_t y = k == 0 ? 0 : k == 1 ? h - 1 : (int32_t)below(s, (uint32_t)h);
+        double len;
+        CHECK(ec_camera_ray(cam, w, h, x, y, d) == EC_OK);
+        CHECK(isfinite(d[0]) && isfinite(d[1]) && isfinite(d[2]));
+        len = sqrt((double)d[0] * d[0] + (double)d[1] * d[1] + (double)d[2] * d[2]);
+        CHECK(fabs(len - 1.0) < 1e-5);
+    }
+    CHECK(ec_camera_ray(cam, w, h, w, 0, d) == EC_EINVAL);
+    CHECK(ec_camera_ray(cam, w, h, 0, -1, d) == EC_EINVAL);
+}
+
+/* Brute force again into a caller's buffer with padded rows for one of the
+ * outputs: the same bits as ref, padding untouched; then back to the
+ * renderer's own buffer. Invalid buffers are refused. */
+static void check_caller_output(src *s, scene *sc, const ec_camera *cam,
+                                const ec_settings *st0, const frame_ref *ref)
+{
+    static const uint32_t bits[4] = {EC_OUT_RGBA, EC_OUT_ALPHA, EC_OUT_DEPTH,
+                                     EC_OUT_SKIP};
+    const uint32_t which = bits[below(s, 4)];
+    const size_t comps = which == EC_OUT_RGBA ? 4 : 1;
+    const size_t packed = (size_t)sc->w * comps * sizeof(float);
+    const size_t row_bytes = packed + 4 * below(s, 4);
+    const float *want = which == EC_OUT_RGBA    ? ref->rgba
+                        : which == EC_OUT_ALPHA ? ref->alpha
+                        : which == EC_OUT_DEPTH ? ref->depth
+                                                : ref->skip;
+    ec_settings st = *st0;
+    unsigned char *buf;
+    size_t total = row_bytes * (size_t)sc->h, i;
+    int32_t y;
+    ec_status rc;
+
+    if (!(sc->outputs & which)) {
+        float dummy[4 * MAX_IMG];
+        rc = ec_render_set_output(sc->r, which, dummy, 0);
+        check_render_status(sc->r, rc);
+        CHECK(rc != EC_OK);
+        return;
+    }
+    buf = (unsigned char *)malloc(total + sizeof(float));
+    if (!buf) return;
+    memset(buf, 0xA5, total + sizeof(float));
+    /* refused: a row shorter than the image, a length not of floats, a
+     * buffer not float-aligned */
+    if (packed > 4) /* (a row of 0 bytes means packed) */
+        CHECK(ec_render_set_output(sc->r, which, (float *)(void *)buf, packed - 4) != EC_OK);
+    CHECK(ec_render_set_output(sc->r, which, (float *)(void *)buf, packed + 2) != EC_OK);
+    CHECK(ec_render_set_output(sc->r, which, (float *)(void *)(buf + 1), 0) != EC_OK);
+    rc = ec_render_set_output(sc->r, which, (float *)(void *)buf,
+                              row_bytes == packed && chance(s, 128) ? 0 : row_bytes);
+    check_render_status(sc->r, rc);
+    CHECK(rc == EC_OK);
+    st.method = EC_BRUTE;
+    st.isa = random_isa(s);
+    rc = ec_render_run(sc->r, cam, &st, NULL, NULL, NULL);
+    check_render_status(sc->r, rc);
+    CHECK(rc == EC_OK);
+    CHECK(ec_render_output(sc->r, which) == (const float *)(void *)buf);
+    for (y = 0; y < sc->h; y++) {
+        const unsigned char *row = buf + (size_t)y * row_bytes;
+        CHECK(memcmp(row, want + (size_t)y * sc->w * comps, packed) == 0);
+        for (i = packed; i < row_bytes; i++) CHECK(row[i] == 0xA5);
+    }
+    for (i = total; i < total + sizeof(float); i++) CHECK(buf[i] == 0xA5);
+    CHECK(ec_render_set_output(sc->r, which, NULL, 0) == EC_OK);
+    CHECK(ec_render_output(sc->r, which) != (const float *)(void *)buf);
+    free(buf);
+}
+
 /* One frame: the chosen method, then brute force and every lossless method
  * on the same settings. Returns 1 if the frame rendered (ref filled). */
 static int run_frame(src *s, scene *sc, const ec_camera *cam,
@@ -969,6 +1051,8 @@ static int run_frame(src *s, scene *sc, const ec_camera *cam,
     if (sc->outputs & EC_OUT_SKIP)
         memcpy(ref->skip, ec_render_output(sc->r, EC_OUT_SKIP), np * 4);
     ref->samples = fs.samples;
+    check_rays(s, cam, sc->w, sc->h);
+    if (chance(s, 48)) check_caller_output(s, sc, cam, &st, ref);
 
     for (i = 0; i <= N_OF(lossless); i++) {
         int32_t m = i < N_OF(lossless) ? lossless[i] : EC_PROGRESSIVE_PAPER;
