@@ -12,7 +12,14 @@
 
 uint32_t ec_version_number(void) { return EC_VERSION_NUMBER; }
 
-const char *ec_version_string(void) { return "0.1.0"; }
+#define EC__STR2(x) #x
+#define EC__STR(x) EC__STR2(x)
+/* from the header's macros: the version has one source */
+const char *ec_version_string(void)
+{
+    return EC__STR(EC_VERSION_MAJOR) "." EC__STR(EC_VERSION_MINOR) "." EC__STR(
+        EC_VERSION_PATCH);
+}
 
 const char *ec_status_str(ec_status s)
 {
