@@ -18,28 +18,12 @@
  * and the volume then goes through ec_io_volume_desc and ec_volume_create.
  * The same file is also read with ec_io_read_raw at sizes from the hash.
  */
-#define _POSIX_C_SOURCE 200809L
-#include <math.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <unistd.h>
+#include "fuzz_text.h" /* first: it sets _POSIX_C_SOURCE */
 
-#include "ec_io.h"
+#include <math.h>
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
-#define CHECK(c)                                                           \
-    do {                                                                   \
-        if (!(c)) {                                                        \
-            fprintf(stderr, "fuzz_nrrd:%d: check failed: %s\n", __LINE__,  \
-                    #c);                                                   \
-            abort();                                                       \
-        }                                                                  \
-    } while (0)
-
-/* The line that splits an input into header and detached data file. */
 #define SEP_LINE "\n==> d.raw <==\n"
 #define DATA_NAME "d.raw"
 /* Volumes up to this size also go through ec_volume_create. */
@@ -78,40 +62,6 @@ static int write_file(const char *path, int fd, const uint8_t *p, size_t n)
     }
     ok = n == 0 || fwrite(p, 1, n, f) == n;
     return fclose(f) == 0 && ok;
-}
-
-static uint64_t hash(const uint8_t *p, size_t n)
-{
-    uint64_t h = 1469598103934665603ull;
-    size_t i;
-    for (i = 0; i < n; i++) h = (h ^ p[i]) * 1099511628211ull;
-    return h ^ (h >> 29);
-}
-
-/* -------------------------------------------------------------- allocator */
-
-typedef struct counting_alloc {
-    long calls, fail_at, live;
-} counting_alloc;
-
-static void *ca_alloc(void *user, size_t size, size_t align)
-{
-    counting_alloc *a = (counting_alloc *)user;
-    void *p = NULL;
-    CHECK(align >= 1 && align <= 64 && (align & (align - 1)) == 0);
-    if (++a->calls == a->fail_at) return NULL;
-    if (align < sizeof(void *)) align = sizeof(void *);
-    if (posix_memalign(&p, align, size ? size : 1) != 0) return NULL;
-    a->live++;
-    return p;
-}
-
-static void ca_free(void *user, void *p)
-{
-    counting_alloc *a = (counting_alloc *)user;
-    if (!p) return;
-    a->live--;
-    free(p);
 }
 
 /* ------------------------------------------------- the header's data file */
@@ -181,7 +131,7 @@ static size_t elem_of(int32_t type)
 }
 
 static void check_volume(const ec_io_volume *v, const ec_io_read_options *o,
-                         const counting_alloc *ca, int custom)
+                         const fz_alloc *ca, int custom)
 {
     size_t want = 1;
     int a;
@@ -200,7 +150,7 @@ static void check_volume(const ec_io_volume *v, const ec_io_read_options *o,
     if (o->max_bytes > 0) CHECK((uint64_t)v->bytes <= o->max_bytes);
     CHECK(v->data != NULL);
     if (custom) {
-        CHECK(v->allocator.alloc == ca_alloc && v->allocator.user == ca);
+        CHECK(v->allocator.alloc == fz_alloc_fn && v->allocator.user == ca);
         CHECK(ca->live >= 1);
     }
 }
@@ -242,9 +192,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const uint8_t *sep = NULL;
     size_t head = size, i;
     const size_t sl = sizeof SEP_LINE - 1;
-    uint64_t h = hash(data, size);
+    uint64_t h = fz_hash(data, size);
     ec_io_read_options o;
-    counting_alloc ca;
+    fz_alloc ca;
     ec_io_volume v;
     ec_status st;
     int fd, custom = 0, with_msg = (h & 15) != 0, outside;
@@ -283,8 +233,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         ca.fail_at = 1 + (long)((h >> 8) & 7);
         /* fall through */
     case 2:
-        o.allocator.alloc = ca_alloc;
-        o.allocator.free = ca_free;
+        o.allocator.alloc = fz_alloc_fn;
+        o.allocator.free = fz_free_fn;
         o.allocator.user = &ca;
         custom = 1;
         break;

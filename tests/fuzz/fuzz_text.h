@@ -1,9 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Shared by the text-reader fuzz targets (fuzz_tf.c, fuzz_path.c): the
- * input written to a file in a private temporary directory, reader options
- * chosen from a hash of the input, and an allocator that counts (and may
- * refuse) what the reader takes. Include it before any system header.
+ * Shared by the reader fuzz targets (fuzz_tf.c, fuzz_path.c, and CHECK,
+ * the hash and the counting allocator for fuzz_nrrd.c): the input written
+ * to a file in a private temporary directory, reader options chosen from
+ * a hash of the input, and an allocator that counts (and may refuse) what
+ * the reader takes. Include it before any system header.
  */
 #ifndef EC_FUZZ_TEXT_H
 #define EC_FUZZ_TEXT_H
@@ -16,6 +17,13 @@
 #include <unistd.h>
 
 #include "ec_io.h"
+
+/* Helpers a target may leave unused. */
+#if defined(__GNUC__)
+#define FZ_UNUSED __attribute__((unused))
+#else
+#define FZ_UNUSED
+#endif
 
 #define CHECK(c)                                                           \
     do {                                                                   \
@@ -67,7 +75,7 @@ static void fz_remove_dir(void)
 
 /* Writes the input to a new file in this process's private directory;
  * path gets its name. 0 on failure. */
-static int fz_write_input(const char *tag, const uint8_t *p, size_t n,
+FZ_UNUSED static int fz_write_input(const char *tag, const uint8_t *p, size_t n,
                           char *path, size_t path_size)
 {
     FILE *f;
@@ -99,7 +107,7 @@ static int fz_write_input(const char *tag, const uint8_t *p, size_t n,
 
 /* Reader options from the hash: the defaults, a small max_records, or the
  * counting allocator (failing at one call for some inputs). */
-static void fz_options(uint64_t h, ec_io_read_options *o, fz_alloc *a,
+FZ_UNUSED static void fz_options(uint64_t h, ec_io_read_options *o, fz_alloc *a,
                        int *custom)
 {
     ec_io_read_options_init(o);
