@@ -19,6 +19,20 @@ struct ec__ray;
  * vectors in flight in empty space. */
 #define EC__BATCH_MAX 16
 
+/* Non-empty samples waiting to be shaded, from one or more rays of one
+ * worker, in the order they were composited. Lane j is sample k[j] of the
+ * ray with voxel-space eye ue[.][j], direction ud[.][j] and unit world
+ * direction d[.][j]; its colour, times w[j], is added to dst[j][0..2] (the
+ * ray's pixel). Lanes n .. EC__BATCH-1 repeat lane n-1 when the queue is
+ * shaded, so kernels read whole vectors. */
+typedef struct ec__shadeq {
+    int32_t n;
+    int32_t k[EC__BATCH];
+    float val[EC__BATCH], w[EC__BATCH];
+    float ue[3][EC__BATCH], ud[3][EC__BATCH], d[3][EC__BATCH];
+    float *dst[EC__BATCH];
+} ec__shadeq;
+
 /* Sampling kernels of one instruction set and scalar type. Each computes,
  * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
  * so every ISA gives the same bits. */
@@ -28,11 +42,10 @@ typedef struct ec__kern {
      * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
     uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
                        int32_t k0, int32_t n, float *val, float *alpha);
-    /* Colour of the m samples ks[j] (1 <= m <= EC__BATCH, values
-     * val[j]): TF colour, shaded when fr->shade.on with the gradient
-     * fr->gradient; rgb[c * EC__BATCH + j]. */
-    void (*shade)(const struct ec__frame *fr, const struct ec__ray *r,
-                  int32_t m, const int32_t *ks, const float *val,
+    /* Colour of the q->n queued samples (1 <= n <= EC__BATCH, lanes up
+     * to EC__BATCH filled): TF colour of q->val[j], shaded when
+     * fr->shade.on with the gradient fr->gradient; rgb[c * EC__BATCH + j]. */
+    void (*shade)(const struct ec__frame *fr, const ec__shadeq *q,
                   float *rgb);
 } ec__kern;
 
@@ -117,7 +130,8 @@ typedef struct ec__ray {
 } ec__ray;
 
 typedef struct ec__ray_out {
-    float rgba[4];
+    float rgba[4];         /* opacity in rgba[3]; colour goes to ec__march's
+                              dst (rgba[0..2] are 0) */
     float z, s;
     int32_t k_first;       /* first non-empty sample, -1 none */
     int32_t k_dblock;      /* first sample in a non-transparent leaf, -1 */
@@ -136,8 +150,13 @@ enum {
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
 float ec__sample_t(const ec__frame *fr, int32_t k);
+/* Marches ray from sample k_start. Its colour is accumulated into
+ * dst[0..2] (set to 0 first), partly later: samples go to the worker's
+ * queue q, which is shaded when full; ec__shadeq_flush shades the rest
+ * (before the pixels are read). dst NULL: opacity only. */
 void ec__march(const ec__frame *fr, const ec__ray *ray, int32_t k_start,
-               unsigned flags, ec__ray_out *o);
+               unsigned flags, float *dst, ec__shadeq *q, ec__ray_out *o);
+void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q);
 /* Corridor lengths of a ray from t0 (docs/ALGORITHM.md): *db where it
  * first enters a leaf block whose 3x3x3 block neighbourhood is not all
  * transparent (or cap_b), *dv where it first enters a cell whose 3x3x3

@@ -580,18 +580,27 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
     return mask;
 }
 
-EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
-                               int32_t m, const int32_t *ks, const float *val,
+/* Position (coord's operations) and direction of queued lane j. */
+static inline float lane_pos(const ec__shadeq *q, int32_t j, float t,
+                             float u[3], float d[3])
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        u[a] = q->ue[a][j] + t * q->ud[a][j];
+        d[a] = q->d[a][j];
+    }
+    return t;
+}
+
+EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__shadeq *q,
                                float *rgb, const int32_t type)
 {
     int32_t j;
-    for (j = 0; j < m; j++) {
-        float t = ec__sample_t(fr, ks[j]), u[3], c4[4], o[3];
-        u[0] = coord(r, 0, t);
-        u[1] = coord(r, 1, t);
-        u[2] = coord(r, 2, t);
-        ec__tf_eval(&fr->tf, val[j], c4);
-        shade_ty(fr->vol, type, fr->gradient, &fr->shade, u, r->d, t, c4, o);
+    for (j = 0; j < q->n; j++) {
+        float t = ec__sample_t(fr, q->k[j]), u[3], d[3], c4[4], o[3];
+        lane_pos(q, j, t, u, d);
+        ec__tf_eval(&fr->tf, q->val[j], c4);
+        shade_ty(fr->vol, type, fr->gradient, &fr->shade, u, d, t, c4, o);
         rgb[j] = o[0];
         rgb[EC__BATCH + j] = o[1];
         rgb[2 * EC__BATCH + j] = o[2];
@@ -605,11 +614,10 @@ EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__ray *r,
     {                                                                      \
         return sample_scalar_ty(fr, r, k0, n, val, alpha, type);           \
     }                                                                      \
-    static void shade_##name(const ec__frame *fr, const ec__ray *r,        \
-                             int32_t m, const int32_t *ks,                 \
-                             const float *val, float *rgb)                 \
+    static void shade_##name(const ec__frame *fr, const ec__shadeq *q,     \
+                             float *rgb)                                   \
     {                                                                      \
-        shade_scalar_ty(fr, r, m, ks, val, rgb, type);                     \
+        shade_scalar_ty(fr, q, rgb, type);                                 \
     }
 EC__SCALAR_KERN(u8, EC_U8)
 EC__SCALAR_KERN(u16, EC_U16)
@@ -649,22 +657,18 @@ EC_INLINE uint32_t sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
     return mask;
 }
 
-EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__ray *r,
-                                int32_t m, const int32_t *ks,
-                                const float *val, float *rgb,
-                                const int32_t type)
+EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__shadeq *q,
+                                float *rgb, const int32_t type)
 {
     int32_t j;
-    for (j = 0; j < m; j++) {
-        float t = ec__sample_t(fr, ks[j]), u[3], c4[4], o[3];
-        ec__tf_eval(&fr->tf, val[j], c4);
+    for (j = 0; j < q->n; j++) {
+        float t = ec__sample_t(fr, q->k[j]), u[3], d[3], c4[4], o[3];
+        ec__tf_eval(&fr->tf, q->val[j], c4);
         if (fr->shade.on) {
             float g[3];
-            u[0] = coord(r, 0, t);
-            u[1] = coord(r, 1, t);
-            u[2] = coord(r, 2, t);
+            lane_pos(q, j, t, u, d);
             grad_nearest_f(fr->vol, type, u, g);
-            light_f(&fr->shade, g, r->d, t, c4, o);
+            light_f(&fr->shade, g, d, t, c4, o);
         } else {
             o[0] = c4[0];
             o[1] = c4[1];
@@ -683,11 +687,10 @@ EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__ray *r,
     {                                                                      \
         return sample_nearest_ty(fr, r, k0, n, val, alpha, type);          \
     }                                                                      \
-    static void shade_n_##name(const ec__frame *fr, const ec__ray *r,      \
-                               int32_t m, const int32_t *ks,               \
-                               const float *val, float *rgb)               \
+    static void shade_n_##name(const ec__frame *fr, const ec__shadeq *q,   \
+                               float *rgb)                                 \
     {                                                                      \
-        shade_nearest_ty(fr, r, m, ks, val, rgb, type);                    \
+        shade_nearest_ty(fr, q, rgb, type);                                \
     }
 EC__NEAREST_KERN(u8, EC_U8)
 EC__NEAREST_KERN(u16, EC_U16)
@@ -776,20 +779,50 @@ static inline int32_t lowest_bit(uint32_t x)
 #endif
 }
 
-/* Shades the qn queued samples and adds their weighted colours to acc in
- * queue (sample) order. */
-static void flush_queue(const ec__frame *fr, const ec__ray *r, int32_t qn,
-                        const int32_t *qk, const float *qv, const float *qw,
-                        float acc[4])
+/* Shades the queued samples and adds their weighted colours to their
+ * pixels in queue order, which is each ray's sample order. */
+void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
 {
     float rgb[3 * EC__BATCH];
-    int32_t q;
-    fr->kern->shade(fr, r, qn, qk, qv, rgb);
-    for (q = 0; q < qn; q++) {
-        acc[0] += qw[q] * rgb[q];
-        acc[1] += qw[q] * rgb[EC__BATCH + q];
-        acc[2] += qw[q] * rgb[2 * EC__BATCH + q];
+    int32_t j, n = q->n;
+    if (n == 0) return;
+    for (j = n; j < EC__BATCH; j++) {
+        int a;
+        q->k[j] = q->k[n - 1];
+        q->val[j] = q->val[n - 1];
+        for (a = 0; a < 3; a++) {
+            q->ue[a][j] = q->ue[a][n - 1];
+            q->ud[a][j] = q->ud[a][n - 1];
+            q->d[a][j] = q->d[a][n - 1];
+        }
     }
+    fr->kern->shade(fr, q, rgb);
+    for (j = 0; j < n; j++) {
+        float *p = q->dst[j], w = q->w[j];
+        p[0] += w * rgb[j];
+        p[1] += w * rgb[EC__BATCH + j];
+        p[2] += w * rgb[2 * EC__BATCH + j];
+    }
+    q->n = 0;
+}
+
+/* Queues sample k (value val, weight w) of ray r for shading. */
+static inline void enqueue(const ec__frame *fr, ec__shadeq *q,
+                           const ec__ray *r, float *dst, int32_t k, float val,
+                           float w)
+{
+    int32_t j = q->n;
+    int a;
+    q->k[j] = k;
+    q->val[j] = val;
+    q->w[j] = w;
+    q->dst[j] = dst;
+    for (a = 0; a < 3; a++) {
+        q->ue[a][j] = r->ue[a];
+        q->ud[a][j] = r->ud[a];
+        q->d[a][j] = r->d[a];
+    }
+    if (++q->n == EC__BATCH) ec__shadeq_flush(fr, q);
 }
 
 /* The march: at each batch head the classification decides whether to
@@ -799,7 +832,7 @@ static void flush_queue(const ec__frame *fr, const ec__ray *r, int32_t qn,
  * order. The batch structure is the same for every ISA, so the sample
  * counts are too. */
 void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
-               unsigned flags, ec__ray_out *o)
+               unsigned flags, float *dst, ec__shadeq *q, ec__ray_out *o)
 {
     const ec_pyramid *p = fr->pyr;
     const ec__kern *kern = fr->kern;
@@ -812,12 +845,12 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     double accd[4] = {0.0, 0.0, 0.0, 0.0};
     uint32_t samples = 0;
-    int32_t qk[EC__BATCH], qn = 0;
-    float qv[EC__BATCH], qw[EC__BATCH];
     int colour, was_empty = 1;
 
     flags |= fr->mflags;
+    if (!dst) flags |= EC__M_ALPHA;
     colour = !(flags & EC__M_ALPHA);
+    if (dst) dst[0] = dst[1] = dst[2] = 0.0f;
     o->z = INFINITY;
     o->s = INFINITY;
     o->k_first = -1;
@@ -893,15 +926,8 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             for (j = 0; j < m; j++) {
                 float wj = (1.0f - a) * alpha[lane[j]];
                 a += wj;
-                if (colour) {
-                    qk[qn] = k + lane[j];
-                    qv[qn] = val[lane[j]];
-                    qw[qn] = wj;
-                    if (++qn == EC__BATCH) {
-                        flush_queue(fr, r, qn, qk, qv, qw, acc);
-                        qn = 0;
-                    }
-                }
+                if (colour)
+                    enqueue(fr, q, r, dst, k + lane[j], val[lane[j]], wj);
                 if (a >= a_stop) break;
             }
             acc[3] = a;
@@ -914,16 +940,15 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         samples += (uint32_t)n;
         k += n;
     }
-    if (qn) flush_queue(fr, r, qn, qk, qv, qw, acc);
     if (fr->precision == EC_PRECISION_DOUBLE) {
-        acc[0] = (float)accd[0];
-        acc[1] = (float)accd[1];
-        acc[2] = (float)accd[2];
+        if (colour) {
+            dst[0] = (float)accd[0];
+            dst[1] = (float)accd[1];
+            dst[2] = (float)accd[2];
+        }
         acc[3] = (float)accd[3];
     }
-    o->rgba[0] = acc[0];
-    o->rgba[1] = acc[1];
-    o->rgba[2] = acc[2];
+    o->rgba[0] = o->rgba[1] = o->rgba[2] = 0.0f;
     o->rgba[3] = acc[3];
     o->samples = samples;
 }

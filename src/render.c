@@ -490,13 +490,8 @@ static void put(const ec__frame *fr, int32_t x, int32_t y,
                 const ec__ray_out *o)
 {
     size_t xs = (size_t)x, ys = (size_t)y;
-    if (fr->rgba) {
-        float *p = fr->rgba + ys * fr->rgba_rs + 4 * xs;
-        p[0] = o->rgba[0];
-        p[1] = o->rgba[1];
-        p[2] = o->rgba[2];
-        p[3] = o->rgba[3];
-    }
+    /* the colour channels are ec__march's dst */
+    if (fr->rgba) fr->rgba[ys * fr->rgba_rs + 4 * xs + 3] = o->rgba[3];
     if (fr->z) fr->z[ys * fr->z_rs + xs] = o->z;
     if (fr->s) fr->s[ys * fr->s_rs + xs] = o->s;
     if (fr->alpha) fr->alpha[ys * fr->alpha_rs + xs] = o->rgba[3];
@@ -570,35 +565,37 @@ static double paper_depth(const ec__frame *fr, size_t i)
 }
 
 static void cast_pixel(const level_job *job, int32_t x, int32_t y,
-                       ec__wstats *ws)
+                       ec__shadeq *sq, ec__wstats *ws)
 {
     const ec__frame *fr = &job->r->fr;
     size_t i = (size_t)y * (size_t)fr->w + (size_t)x;
+    float *dst = fr->rgba ? fr->rgba + (size_t)y * fr->rgba_rs + 4 * (size_t)x
+                          : NULL;
     ec__ray ray;
     ec__ray_out o;
     int32_t k0 = 0;
     ec__ray_setup(fr, x, y, &ray);
     switch (fr->method) {
     case EC_BRUTE:
-        ec__march(fr, &ray, 0, 0, &o);
+        ec__march(fr, &ray, 0, 0, dst, sq, &o);
         break;
     case EC_BLOCK:
-        ec__march(fr, &ray, 0, EC__M_BLOCKS, &o);
+        ec__march(fr, &ray, 0, EC__M_BLOCKS, dst, sq, &o);
         break;
     case EC_DISTANCE:
-        ec__march(fr, &ray, 0, EC__M_DIST, &o);
+        ec__march(fr, &ray, 0, EC__M_DIST, dst, sq, &o);
         break;
     case EC_IDEAL:
         if (job->pass == 0) {
-            ec__march(fr, &ray, 0, EC__M_FIRST, &o);
+            ec__march(fr, &ray, 0, EC__M_FIRST, NULL, sq, &o);
             fr->kfirst[i] = o.k_first;
             return;
         }
         if (fr->kfirst[i] < 0) {
             /* nothing non-empty: no sample to take */
-            ec__march(fr, &ray, ray.k_out, 0, &o);
+            ec__march(fr, &ray, ray.k_out, 0, dst, sq, &o);
         } else {
-            ec__march(fr, &ray, fr->kfirst[i], 0, &o);
+            ec__march(fr, &ray, fr->kfirst[i], 0, dst, sq, &o);
         }
         break;
     case EC_PROGRESSIVE_PAPER: {
@@ -611,7 +608,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             }
             if (n > 0) k0 = ec__first_k_at_or_after(fr, de);
         }
-        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_DBLOCK, &o);
+        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_DBLOCK, dst, sq, &o);
         fr->dv[i] = o.k_first < 0 ? INFINITY
                     : ec__sample_t(fr, o.k_first > 0 ? o.k_first - 1 : 0);
         fr->db[i] = o.k_dblock < 0 ? INFINITY
@@ -650,7 +647,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             if (dv > L) L = dv;
         }
         if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
-        ec__march(fr, &ray, k0, EC__M_BLOCKS, &o);
+        ec__march(fr, &ray, k0, EC__M_BLOCKS, dst, sq, &o);
         break;
     }
     }
@@ -668,10 +665,13 @@ static void row_job(void *arg, int32_t worker, int32_t item)
     int32_t s = job->s, y = item * s, x;
     int skip_even = !job->first && (y % (2 * s)) == 0;
     ec__wstats *ws = &r->ws[worker];
+    ec__shadeq q;
+    q.n = 0;
     for (x = 0; x < r->w; x += s) {
         if (skip_even && (x % (2 * s)) == 0) continue;
-        cast_pixel(job, x, y, ws);
+        cast_pixel(job, x, y, &q, ws);
     }
+    ec__shadeq_flush(&r->fr, &q);
 }
 
 static void run_level(ec_render *r, level_job *job)

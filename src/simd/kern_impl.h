@@ -399,26 +399,24 @@ EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
     g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
 }
 
-EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,
-                         const int32_t *ks, const float *val, float *rgb,
-                         const int32_t type)
+EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
+                         float *rgb, const int32_t type)
 {
     const ec_volume *v = fr->vol;
     const ec__shade *sh = &fr->shade;
+    const int32_t m = qu->n;
     int32_t j;
     for (j = 0; j < m; j += W) {
-        int32_t ki[W], q;
-        float vi[W];
+        int32_t q;
         VF t, w, col[3];
         VI eo;
         kvec3 u;
-        for (q = 0; q < W; q++) {
-            int32_t l = j + q < m ? j + q : m - 1;
-            ki[q] = ks[l];
-            vi[q] = val[l];
-        }
-        u = kcoord(fr, r, VI_LOAD(ki), &t);
-        ktf_pos(&fr->tf, VF_LOAD(vi), &eo, &w);
+        /* the lanes' own rays (kcoord's operations) */
+        t = VF_MUL(VF_CVT(VI_LOAD(qu->k + j)), VF_SET1(fr->dt));
+        u.x = VF_ADD(VF_LOAD(qu->ue[0] + j), VF_MUL(t, VF_LOAD(qu->ud[0] + j)));
+        u.y = VF_ADD(VF_LOAD(qu->ue[1] + j), VF_MUL(t, VF_LOAD(qu->ud[1] + j)));
+        u.z = VF_ADD(VF_LOAD(qu->ue[2] + j), VF_MUL(t, VF_LOAD(qu->ud[2] + j)));
+        ktf_pos(&fr->tf, VF_LOAD(qu->val + j), &eo, &w);
         ktf_rgb(&fr->tf, eo, w, col);
         if (sh->on) {
             VF g[3], gg, pos, c, f, spec, f0;
@@ -430,9 +428,9 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,
             gg = VF_ADD(VF_ADD(VF_MUL(g[0], g[0]), VF_MUL(g[1], g[1])),
                         VF_MUL(g[2], g[2]));
             pos = VF_CMPGT(gg, zero);
-            c = VF_ADD(VF_ADD(VF_MUL(g[0], VF_SET1(r->d[0])),
-                              VF_MUL(g[1], VF_SET1(r->d[1]))),
-                       VF_MUL(g[2], VF_SET1(r->d[2])));
+            c = VF_ADD(VF_ADD(VF_MUL(g[0], VF_LOAD(qu->d[0] + j)),
+                              VF_MUL(g[1], VF_LOAD(qu->d[1] + j))),
+                       VF_MUL(g[2], VF_LOAD(qu->d[2] + j)));
             c = VF_AND(VF_FROMBITS(VI_SET1(0x7fffffff)), c);   /* fabsf */
             c = VF_DIV(c, VF_SQRT(gg));
             f = VF_ADD(VF_SET1(sh->ka), VF_MUL(VF_SET1(sh->kd), c));
@@ -482,15 +480,14 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__ray *r, int32_t m,
                                                       alpha);              \
         return ksample_ty(fr, r, k0, n, val, alpha, type);                 \
     }                                                                      \
-    static void KNAME(shade_##name)(const ec__frame *fr, const ec__ray *r, \
-                                    int32_t m, const int32_t *ks,          \
-                                    const float *val, float *rgb)          \
+    static void KNAME(shade_##name)(const ec__frame *fr,                  \
+                                    const ec__shadeq *q, float *rgb)       \
     {                                                                      \
-        if (KSMALL_OK(m)) {                                                \
-            KSMALL(type)->shade(fr, r, m, ks, val, rgb);                   \
+        if (KSMALL_OK(q->n)) {                                             \
+            KSMALL(type)->shade(fr, q, rgb);                               \
             return;                                                        \
         }                                                                  \
-        kshade_ty(fr, r, m, ks, val, rgb, type);                           \
+        kshade_ty(fr, q, rgb, type);                                       \
     }
 KDEFINE(u8, EC_U8)
 KDEFINE(u16, EC_U16)
