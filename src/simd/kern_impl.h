@@ -38,6 +38,44 @@ EC_INLINE VF klerp(VF a, VF b, VF f)
     return VF_ADD(a, VF_MUL(f, VF_SUB(b, a)));
 }
 
+/* Lane pointers b + off[l], and 32-bit loads at p[l] + c assembled into
+ * a vector: one offset extraction a lane for all the loads around it
+ * (the reads of VGATHER(b, off + c), without extracting off + c again). */
+EC_INLINE void klanes(const unsigned char *b, VI off,
+                      const unsigned char *p[W])
+{
+    int32_t o[W], l;
+    VI_STORE(o, off);
+    for (l = 0; l < W; l++) p[l] = b + o[l];
+}
+
+EC_INLINE VI kloadp(const unsigned char *const *p, ptrdiff_t c)
+{
+    int32_t x0, x1, x2, x3;
+    __m128i lo;
+    ec_memcpy(&x0, p[0] + c, 4);
+    ec_memcpy(&x1, p[1] + c, 4);
+    ec_memcpy(&x2, p[2] + c, 4);
+    ec_memcpy(&x3, p[3] + c, 4);
+    lo = _mm_insert_epi32(_mm_insert_epi32(_mm_insert_epi32(
+             _mm_cvtsi32_si128(x0), x1, 1), x2, 2), x3, 3);
+#if W == 8
+    {
+        int32_t x4, x5, x6, x7;
+        __m128i hi;
+        ec_memcpy(&x4, p[4] + c, 4);
+        ec_memcpy(&x5, p[5] + c, 4);
+        ec_memcpy(&x6, p[6] + c, 4);
+        ec_memcpy(&x7, p[7] + c, 4);
+        hi = _mm_insert_epi32(_mm_insert_epi32(_mm_insert_epi32(
+                 _mm_cvtsi32_si128(x4), x5, 1), x6, 2), x7, 3);
+        return _mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1);
+    }
+#else
+    return lo;
+#endif
+}
+
 /* min(trunc(u), n - 2) as in ec__cell */
 EC_INLINE VI kcell(VF u, int32_t n)
 {
@@ -58,12 +96,14 @@ EC_INLINE void kcorners(const ec_volume *v, const int32_t type, VF ux, VF uy,
                            VI_MUL(iy, VI_SET1(row))),
                     VI_MUL(iz, VI_SET1(sl)));
     VF c0, c1, c2, c3, c4, c5, c6, c7;
+    const unsigned char *p[W];
+    klanes(b, off, p);
     if (type == EC_U8) {
         const VI m8 = VI_SET1(0xff);
-        VI g0 = VGATHER(b, off);
-        VI g1 = VGATHER(b, VI_ADD(off, VI_SET1(row)));
-        VI g2 = VGATHER(b, VI_ADD(off, VI_SET1(sl - 2)));
-        VI g3 = VGATHER(b, VI_ADD(off, VI_SET1(sl + row - 2)));
+        VI g0 = kloadp(p, 0);
+        VI g1 = kloadp(p, row);
+        VI g2 = kloadp(p, sl - 2);
+        VI g3 = kloadp(p, sl + row - 2);
         c0 = VF_CVT(VI_AND(g0, m8));
         c1 = VF_CVT(VI_AND(VI_SRLI(g0, 8), m8));
         c2 = VF_CVT(VI_AND(g1, m8));
@@ -73,10 +113,10 @@ EC_INLINE void kcorners(const ec_volume *v, const int32_t type, VF ux, VF uy,
         c6 = VF_CVT(VI_AND(VI_SRLI(g3, 16), m8));
         c7 = VF_CVT(VI_SRLI(g3, 24));
     } else if (type == EC_U16 || type == EC_I16) {
-        VI g0 = VGATHER(b, off);
-        VI g1 = VGATHER(b, VI_ADD(off, VI_SET1(row)));
-        VI g2 = VGATHER(b, VI_ADD(off, VI_SET1(sl)));
-        VI g3 = VGATHER(b, VI_ADD(off, VI_SET1(sl + row)));
+        VI g0 = kloadp(p, 0);
+        VI g1 = kloadp(p, row);
+        VI g2 = kloadp(p, sl);
+        VI g3 = kloadp(p, (ptrdiff_t)sl + row);
         if (type == EC_U16) {
             const VI m16 = VI_SET1(0xffff);
             c0 = VF_CVT(VI_AND(g0, m16));
@@ -98,16 +138,15 @@ EC_INLINE void kcorners(const ec_volume *v, const int32_t type, VF ux, VF uy,
             c7 = VF_CVT(VI_SRAI(g3, 16));
         }
     } else {
-        VI o1 = VI_ADD(off, VI_SET1(row)), o2 = VI_ADD(off, VI_SET1(sl));
-        VI o3 = VI_ADD(o2, VI_SET1(row)), four = VI_SET1(4);
-        c0 = VF_FROMBITS(VGATHER(b, off));
-        c1 = VF_FROMBITS(VGATHER(b, VI_ADD(off, four)));
-        c2 = VF_FROMBITS(VGATHER(b, o1));
-        c3 = VF_FROMBITS(VGATHER(b, VI_ADD(o1, four)));
-        c4 = VF_FROMBITS(VGATHER(b, o2));
-        c5 = VF_FROMBITS(VGATHER(b, VI_ADD(o2, four)));
-        c6 = VF_FROMBITS(VGATHER(b, o3));
-        c7 = VF_FROMBITS(VGATHER(b, VI_ADD(o3, four)));
+        const ptrdiff_t o1 = row, o2 = sl, o3 = (ptrdiff_t)sl + row;
+        c0 = VF_FROMBITS(kloadp(p, 0));
+        c1 = VF_FROMBITS(kloadp(p, 4));
+        c2 = VF_FROMBITS(kloadp(p, o1));
+        c3 = VF_FROMBITS(kloadp(p, o1 + 4));
+        c4 = VF_FROMBITS(kloadp(p, o2));
+        c5 = VF_FROMBITS(kloadp(p, o2 + 4));
+        c6 = VF_FROMBITS(kloadp(p, o3));
+        c7 = VF_FROMBITS(kloadp(p, o3 + 4));
     }
     c[0] = c0; c[1] = c1; c[2] = c2; c[3] = c3;
     c[4] = c4; c[5] = c5; c[6] = c6; c[7] = c7;
@@ -336,6 +375,70 @@ EC_INLINE VF klerp8(const VF c[8], VF fx, VF fy, VF fz)
     return klerp(klerp(x00, x10, fy), klerp(x01, x11, fy), fz);
 }
 
+/* kpair's voxel pairs at p[l] + c, for the 16-bit types and f32. */
+EC_INLINE void kpairp(const unsigned char *const *p, const int32_t type,
+                      ptrdiff_t c, VF *a, VF *b)
+{
+    if (type == EC_U16) {
+        VI g = kloadp(p, c);
+        *a = VF_CVT(VI_AND(g, VI_SET1(0xffff)));
+        *b = VF_CVT(VI_SRLI(g, 16));
+    } else if (type == EC_I16) {
+        VI g = kloadp(p, c);
+        *a = VF_CVT(VI_SRAI(VI_SLLI(g, 16), 16));
+        *b = VF_CVT(VI_SRAI(g, 16));
+    } else {
+        *a = VF_FROMBITS(kloadp(p, c));
+        *b = VF_FROMBITS(kloadp(p, c + 4));
+    }
+}
+
+/* The voxel gradient of kgrad_voxel for lanes whose cells are all at
+ * least one voxel inside on every axis (no clamping): every voxel is at a
+ * fixed offset from the cell's first corner, read at the lane pointers.
+ * Each centre row x-1 .. x+2 is two pairs, which also give the corners.
+ * Not for u8 (its pair reads need kpair's end-of-data rule). */
+EC_INLINE void kgrad_voxel_in(const ec_volume *v, const int32_t type,
+                              const unsigned char *const *p, VF fx, VF fy,
+                              VF fz, VF g[3])
+{
+    const ptrdiff_t e = (ptrdiff_t)v->elem, row = (ptrdiff_t)v->row;
+    const ptrdiff_t sl = (ptrdiff_t)v->slice;
+    VF c[8], dx[8], dy[8], dz[8];
+    int b, cc;
+    for (cc = 0; cc < 2; cc++)
+        for (b = 0; b < 2; b++) {
+            const ptrdiff_t yz = b * row + cc * sl;
+            VF lm, rp;
+            int q = 2 * b + 4 * cc;
+            kpairp(p, type, yz - e, &lm, &c[q]);
+            kpairp(p, type, yz + e, &c[q + 1], &rp);
+            dx[q] = VF_SUB(c[q + 1], lm);
+            dx[q + 1] = VF_SUB(rp, c[q]);
+        }
+    for (cc = 0; cc < 2; cc++) {
+        VF m0, m1, p0, p1;
+        kpairp(p, type, cc * sl - row, &m0, &m1);
+        kpairp(p, type, cc * sl + 2 * row, &p0, &p1);
+        dy[4 * cc] = VF_SUB(c[2 + 4 * cc], m0);
+        dy[1 + 4 * cc] = VF_SUB(c[3 + 4 * cc], m1);
+        dy[2 + 4 * cc] = VF_SUB(p0, c[4 * cc]);
+        dy[3 + 4 * cc] = VF_SUB(p1, c[1 + 4 * cc]);
+    }
+    for (b = 0; b < 2; b++) {
+        VF m0, m1, p0, p1;
+        kpairp(p, type, b * row - sl, &m0, &m1);
+        kpairp(p, type, b * row + 2 * sl, &p0, &p1);
+        dz[2 * b] = VF_SUB(c[2 * b + 4], m0);
+        dz[1 + 2 * b] = VF_SUB(c[2 * b + 5], m1);
+        dz[2 * b + 4] = VF_SUB(p0, c[2 * b]);
+        dz[2 * b + 5] = VF_SUB(p1, c[2 * b + 1]);
+    }
+    g[0] = VF_DIV(klerp8(dx, fx, fy, fz), VF_SET1(2.0f * v->s[0]));
+    g[1] = VF_DIV(klerp8(dy, fx, fy, fz), VF_SET1(2.0f * v->s[1]));
+    g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
+}
+
 /* SPEC 4 voxel gradient (ec__grad_voxel_ty, lane by lane): 20 pair reads
  * cover the 32 voxels, the differences are exact float subtractions of the
  * converted voxels, as in the scalar code. */
@@ -355,6 +458,20 @@ EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
     VI oy[2], oz[2], oym, oyp, ozm, ozp;
     VF c[8], dx[8], dy[8], dz[8];
     int b, cc;
+    if (type != EC_U8) {
+        /* 1 <= i and i + 2 <= n - 1 on every axis, in every lane */
+        VI in = VI_AND(VI_AND(VI_CMPGT(ix, zero), VI_CMPGT(VI_SET1(v->n[0] - 2), ix)),
+                       VI_AND(VI_CMPGT(iy, zero), VI_CMPGT(VI_SET1(v->n[1] - 2), iy)));
+        in = VI_AND(in, VI_AND(VI_CMPGT(iz, zero),
+                               VI_CMPGT(VI_SET1(v->n[2] - 2), iz)));
+        if (VF_MASK(VF_FROMBITS(in)) == (1 << W) - 1) {
+            const unsigned char *p[W];
+            klanes(v->data, VI_ADD(VI_ADD(ox0, VI_MUL(iy, row)),
+                                   VI_MUL(iz, sl)), p);
+            kgrad_voxel_in(v, type, p, fx, fy, fz, g);
+            return;
+        }
+    }
     oy[0] = VI_MUL(iy, row);
     oy[1] = VI_ADD(oy[0], row);
     oz[0] = VI_MUL(iz, sl);
