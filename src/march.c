@@ -174,12 +174,16 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
             continue;
         }
         /* the guesses are only where the exact searches start */
+        /* an eye inside the domain (every endoscopic camera) has
+         * sample 0 inside on each axis: no search for where it enters */
         if (ud > 0.0) {
             /* u >= 0 becomes true, then u <= n-1 becomes false */
-            lo = first_true(fr, ray, a, 0, 1, 0, fr->k_max, (0.0 - ue) * iu);
+            lo = axis_ok(fr, ray, a, 0, 0) ? 0
+                 : first_true(fr, ray, a, 0, 1, 0, fr->k_max, (0.0 - ue) * iu);
             hi = first_true(fr, ray, a, 1, 0, 0, fr->k_max, (top - ue) * iu);
         } else {
-            lo = first_true(fr, ray, a, 1, 1, 0, fr->k_max, (top - ue) * iu);
+            lo = axis_ok(fr, ray, a, 1, 0) ? 0
+                 : first_true(fr, ray, a, 1, 1, 0, fr->k_max, (top - ue) * iu);
             hi = first_true(fr, ray, a, 0, 0, 0, fr->k_max, (0.0 - ue) * iu);
         }
         if (lo > kin) kin = lo;
