@@ -588,10 +588,11 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
 static inline float lane_pos(const ec__shadeq *q, int32_t j, float t,
                              float u[3], float d[3])
 {
+    int32_t s = q->slot[j];
     int a;
     for (a = 0; a < 3; a++) {
-        u[a] = q->ue[a][j] + t * q->ud[a][j];
-        d[a] = q->d[a][j];
+        u[a] = q->ue[a][s] + t * q->ud[a][s];
+        d[a] = q->d[a][s];
     }
     return t;
 }
@@ -791,14 +792,9 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
     int32_t j, n = q->n;
     if (n == 0) return;
     for (j = n; j < EC__BATCH; j++) {
-        int a;
         q->k[j] = q->k[n - 1];
         q->val[j] = q->val[n - 1];
-        for (a = 0; a < 3; a++) {
-            q->ue[a][j] = q->ue[a][n - 1];
-            q->ud[a][j] = q->ud[a][n - 1];
-            q->d[a][j] = q->d[a][n - 1];
-        }
+        q->slot[j] = q->slot[n - 1];
     }
     fr->kern->shade(fr, q, rgb);
     for (j = 0; j < n; j++) {
@@ -808,6 +804,7 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
         p[2] += w * rgb[2 * EC__BATCH + j];
     }
     q->n = 0;
+    q->n_slots = 0;
 }
 
 /* Queues sample k (value val, weight w) of ray r for shading. */
@@ -816,16 +813,25 @@ static inline void enqueue(const ec__frame *fr, ec__shadeq *q,
                            float w)
 {
     int32_t j = q->n;
-    int a;
+    /* a ray is known by its pixel (the ray struct's address is reused) */
+    if (q->n_slots == 0 || q->last != (const void *)dst) {
+        int32_t s = q->n_slots++;
+        q->ue[0][s] = r->ue[0];
+        q->ue[1][s] = r->ue[1];
+        q->ue[2][s] = r->ue[2];
+        q->ud[0][s] = r->ud[0];
+        q->ud[1][s] = r->ud[1];
+        q->ud[2][s] = r->ud[2];
+        q->d[0][s] = r->d[0];
+        q->d[1][s] = r->d[1];
+        q->d[2][s] = r->d[2];
+        q->last = dst;
+    }
     q->k[j] = k;
     q->val[j] = val;
     q->w[j] = w;
     q->dst[j] = dst;
-    for (a = 0; a < 3; a++) {
-        q->ue[a][j] = r->ue[a];
-        q->ud[a][j] = r->ud[a];
-        q->d[a][j] = r->d[a];
-    }
+    q->slot[j] = q->n_slots - 1;
     if (++q->n == EC__BATCH) ec__shadeq_flush(fr, q);
 }
 

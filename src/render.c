@@ -666,7 +666,8 @@ static void row_job(void *arg, int32_t worker, int32_t item)
     int skip_even = !job->first && (y % (2 * s)) == 0;
     ec__wstats *ws = &r->ws[worker];
     ec__shadeq q;
-    q.n = 0;
+    q.n = q.n_slots = 0;
+    q.last = NULL;
     for (x = 0; x < r->w; x += s) {
         if (skip_even && (x % (2 * s)) == 0) continue;
         cast_pixel(job, x, y, &q, ws);

@@ -516,6 +516,38 @@ EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
     g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
 }
 
+/* Lanes j .. j+W-1 of a slot table row: 8 slots, one permute in AVX2;
+ * element by element in 4-lane vectors. */
+EC_INLINE VF kslot_row(const float *row, const int32_t *slot)
+{
+#if W == 8
+    return _mm256_permutevar8x32_ps(_mm256_loadu_ps(row),
+                                    VI_LOAD(slot));
+#else
+    return _mm_setr_ps(row[slot[0]], row[slot[1]], row[slot[2]],
+                       row[slot[3]]);
+#endif
+}
+
+/* Voxel-space eyes (in u) and directions (in rd) of lanes j ..; */
+EC_INLINE void kslots(const ec__shadeq *q, int32_t j, kvec3 *u, VF rd[3])
+{
+    u->x = kslot_row(q->ue[0], q->slot + j);
+    u->y = kslot_row(q->ue[1], q->slot + j);
+    u->z = kslot_row(q->ue[2], q->slot + j);
+    rd[0] = kslot_row(q->ud[0], q->slot + j);
+    rd[1] = kslot_row(q->ud[1], q->slot + j);
+    rd[2] = kslot_row(q->ud[2], q->slot + j);
+}
+
+/* Unit world directions of lanes j .. */
+EC_INLINE void kslot_dir(const ec__shadeq *q, int32_t j, VF rd[3])
+{
+    rd[0] = kslot_row(q->d[0], q->slot + j);
+    rd[1] = kslot_row(q->d[1], q->slot + j);
+    rd[2] = kslot_row(q->d[2], q->slot + j);
+}
+
 EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
                          float *rgb, const int32_t type)
 {
@@ -528,11 +560,14 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
         VF t, w, col[3];
         VI eo;
         kvec3 u;
+        VF rd[3];
         /* the lanes' own rays (kcoord's operations) */
+        kslots(qu, j, &u, rd);
         t = VF_MUL(VF_CVT(VI_LOAD(qu->k + j)), VF_SET1(fr->dt));
-        u.x = VF_ADD(VF_LOAD(qu->ue[0] + j), VF_MUL(t, VF_LOAD(qu->ud[0] + j)));
-        u.y = VF_ADD(VF_LOAD(qu->ue[1] + j), VF_MUL(t, VF_LOAD(qu->ud[1] + j)));
-        u.z = VF_ADD(VF_LOAD(qu->ue[2] + j), VF_MUL(t, VF_LOAD(qu->ud[2] + j)));
+        u.x = VF_ADD(u.x, VF_MUL(t, rd[0]));
+        u.y = VF_ADD(u.y, VF_MUL(t, rd[1]));
+        u.z = VF_ADD(u.z, VF_MUL(t, rd[2]));
+        kslot_dir(qu, j, rd);
         ktf_pos(&fr->tf, VF_LOAD(qu->val + j), &eo, &w);
         ktf_rgb(&fr->tf, eo, w, col);
         if (sh->on) {
@@ -545,9 +580,8 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
             gg = VF_ADD(VF_ADD(VF_MUL(g[0], g[0]), VF_MUL(g[1], g[1])),
                         VF_MUL(g[2], g[2]));
             pos = VF_CMPGT(gg, zero);
-            c = VF_ADD(VF_ADD(VF_MUL(g[0], VF_LOAD(qu->d[0] + j)),
-                              VF_MUL(g[1], VF_LOAD(qu->d[1] + j))),
-                       VF_MUL(g[2], VF_LOAD(qu->d[2] + j)));
+            c = VF_ADD(VF_ADD(VF_MUL(g[0], rd[0]), VF_MUL(g[1], rd[1])),
+                       VF_MUL(g[2], rd[2]));
             c = VF_AND(VF_FROMBITS(VI_SET1(0x7fffffff)), c);   /* fabsf */
             c = VF_DIV(c, VF_SQRT(gg));
             f = VF_ADD(VF_SET1(sh->ka), VF_MUL(VF_SET1(sh->kd), c));
