@@ -262,16 +262,15 @@ static inline size_t blk_index(const ec_pyramid *p, int l, int32_t i, int32_t j,
            (size_t)p->nb[l][0] * ((size_t)j + (size_t)p->nb[l][1] * k);
 }
 
-/* Cell c lies in a transparent leaf block: jump past the largest
+/* Sample k lies in the transparent leaf block b: jump past the largest
  * transparent block of the pyramid that contains it. */
 static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
-                           const int32_t c[3])
+                           const int32_t b[3])
 {
     const ec_pyramid *p = fr->pyr;
     const uint8_t *bt = fr->cls->blk_t;
-    int32_t b[3], b0[3], b1[3];
+    int32_t b0[3], b1[3];
     int l = 0, a;
-    for (a = 0; a < 3; a++) b[a] = c[a] / p->leaf;
     while (l + 1 < p->n_levels &&
            bt[blk_index(p, l + 1, b[0] >> (l + 1), b[1] >> (l + 1),
                         b[2] >> (l + 1))])
@@ -890,16 +889,15 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         if (skip && was_empty) {
             const ec__class *cl = fr->cls;
             float t = ec__sample_t(fr, k);
-            int32_t c[3];
+            int32_t bc[3];
             size_t b;
-            c[0] = ec__cell(coord(r, 0, t), fr->n[0]);
-            c[1] = ec__cell(coord(r, 1, t), fr->n[1]);
-            c[2] = ec__cell(coord(r, 2, t), fr->n[2]);
-            b = (size_t)cl->cdiv[0][c[0] + 1] + (size_t)nb[0] *
-                ((size_t)cl->cdiv[1][c[1] + 1] + (size_t)nb[1] *
-                 (size_t)cl->cdiv[2][c[2] + 1]);
+            bc[0] = cl->cdiv[0][ec__cell(coord(r, 0, t), fr->n[0]) + 1];
+            bc[1] = cl->cdiv[1][ec__cell(coord(r, 1, t), fr->n[1]) + 1];
+            bc[2] = cl->cdiv[2][ec__cell(coord(r, 2, t), fr->n[2]) + 1];
+            b = (size_t)bc[0] + (size_t)nb[0] *
+                ((size_t)bc[1] + (size_t)nb[1] * (size_t)bc[2]);
             if (bt[b]) {
-                k = jump_blocks(fr, r, k, c);
+                k = jump_blocks(fr, r, k, bc);
                 continue;
             }
             if ((flags & EC__M_DBLOCK) && o->k_dblock < 0 && !bt[b])
