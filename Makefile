@@ -48,7 +48,10 @@ WARN := -std=c99 -Wall -Wextra -Wshadow -Wcast-align -Wstrict-prototypes \
 ifeq ($(WERROR),1)
 WARN += -Werror
 endif
-OPT ?= -O2 -g
+# -O3: the kernels' corner and difference loops unrolled into registers
+# (measured 5-15 % faster frames than -O2 on the phantoms and the chest CT,
+# the same bits: no option here reorders float operations).
+OPT ?= -O3 -g
 # -ffp-contract=off: no fused multiply-add, so every path rounds alike.
 BASEFLAGS := $(WARN) $(OPT) -ffp-contract=off -fno-math-errno \
              -fvisibility=hidden -Iinclude -Isrc -DEC_BUILD \

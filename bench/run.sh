@@ -52,7 +52,7 @@ done
     echo "cpu,$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //; s/,/ /g')"
     echo "cores,$(nproc 2>/dev/null || echo unknown)"
     echo "compiler,$(${CC:-cc} --version 2>/dev/null | head -1 | sed 's/,/ /g')"
-    echo "cflags,$(echo "${BENCH_CFLAGS:--O2 -g} -ffp-contract=off" | sed 's/,/ /g')"
+    echo "cflags,$(echo "${BENCH_CFLAGS:--O3 -g} -ffp-contract=off" | sed 's/,/ /g')"
     echo "kernel,$(uname -sr)"
     echo "commit,$(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD 2>/dev/null || echo ' (with local changes)')"
     echo "load_start,$(cut -d' ' -f1-3 /proc/loadavg)"
