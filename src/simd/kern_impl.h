@@ -49,30 +49,24 @@ EC_INLINE void klanes(const unsigned char *b, VI off,
     for (l = 0; l < W; l++) p[l] = b + o[l];
 }
 
-EC_INLINE VI kloadp(const unsigned char *const *p, ptrdiff_t c)
+EC_INLINE __m128i kload4(const unsigned char *const *p, ptrdiff_t c)
 {
     int32_t x0, x1, x2, x3;
-    __m128i lo;
     ec_memcpy(&x0, p[0] + c, 4);
     ec_memcpy(&x1, p[1] + c, 4);
     ec_memcpy(&x2, p[2] + c, 4);
     ec_memcpy(&x3, p[3] + c, 4);
-    lo = _mm_insert_epi32(_mm_insert_epi32(_mm_insert_epi32(
-             _mm_cvtsi32_si128(x0), x1, 1), x2, 2), x3, 3);
+    return _mm_insert_epi32(_mm_insert_epi32(_mm_insert_epi32(
+               _mm_cvtsi32_si128(x0), x1, 1), x2, 2), x3, 3);
+}
+
+EC_INLINE VI kloadp(const unsigned char *const *p, ptrdiff_t c)
+{
 #if W == 8
-    {
-        int32_t x4, x5, x6, x7;
-        __m128i hi;
-        ec_memcpy(&x4, p[4] + c, 4);
-        ec_memcpy(&x5, p[5] + c, 4);
-        ec_memcpy(&x6, p[6] + c, 4);
-        ec_memcpy(&x7, p[7] + c, 4);
-        hi = _mm_insert_epi32(_mm_insert_epi32(_mm_insert_epi32(
-                 _mm_cvtsi32_si128(x4), x5, 1), x6, 2), x7, 3);
-        return _mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1);
-    }
+    return _mm256_inserti128_si256(_mm256_castsi128_si256(kload4(p, c)),
+                                   kload4(p + 4, c), 1);
 #else
-    return lo;
+    return kload4(p, c);
 #endif
 }
 
@@ -393,6 +387,33 @@ EC_INLINE void kpairp(const unsigned char *const *p, const int32_t type,
     }
 }
 
+/* The end of the voxel gradient, shared by both read paths: D_y and D_z
+ * at the corners from the corner values c and the pairs (x, x+1) of the
+ * rows one below (ym, zm) and two above (yp, zp) the cell along y (for
+ * each z index) and z (for each y index), then the three interpolations
+ * and divisions. */
+EC_INLINE void kgrad_voxel_end(const ec_volume *v, const VF c[8],
+                               const VF dx[8], VF ym[2][2], VF yp[2][2],
+                               VF zm[2][2], VF zp[2][2], VF fx, VF fy,
+                               VF fz, VF g[3])
+{
+    VF dy[8], dz[8];
+    int i;
+    for (i = 0; i < 2; i++) {
+        dy[4 * i] = VF_SUB(c[2 + 4 * i], ym[i][0]);
+        dy[1 + 4 * i] = VF_SUB(c[3 + 4 * i], ym[i][1]);
+        dy[2 + 4 * i] = VF_SUB(yp[i][0], c[4 * i]);
+        dy[3 + 4 * i] = VF_SUB(yp[i][1], c[1 + 4 * i]);
+        dz[2 * i] = VF_SUB(c[2 * i + 4], zm[i][0]);
+        dz[1 + 2 * i] = VF_SUB(c[2 * i + 5], zm[i][1]);
+        dz[2 * i + 4] = VF_SUB(zp[i][0], c[2 * i]);
+        dz[2 * i + 5] = VF_SUB(zp[i][1], c[2 * i + 1]);
+    }
+    g[0] = VF_DIV(klerp8(dx, fx, fy, fz), VF_SET1(2.0f * v->s[0]));
+    g[1] = VF_DIV(klerp8(dy, fx, fy, fz), VF_SET1(2.0f * v->s[1]));
+    g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
+}
+
 /* The voxel gradient of kgrad_voxel for lanes whose cells are all at
  * least one voxel inside on every axis (no clamping): every voxel is at a
  * fixed offset from the cell's first corner, read at the lane pointers.
@@ -404,8 +425,8 @@ EC_INLINE void kgrad_voxel_in(const ec_volume *v, const int32_t type,
 {
     const ptrdiff_t e = (ptrdiff_t)v->elem, row = (ptrdiff_t)v->row;
     const ptrdiff_t sl = (ptrdiff_t)v->slice;
-    VF c[8], dx[8], dy[8], dz[8];
-    int b, cc;
+    VF c[8], dx[8], ym[2][2], yp[2][2], zm[2][2], zp[2][2];
+    int b, cc, i;
     for (cc = 0; cc < 2; cc++)
         for (b = 0; b < 2; b++) {
             const ptrdiff_t yz = b * row + cc * sl;
@@ -416,27 +437,13 @@ EC_INLINE void kgrad_voxel_in(const ec_volume *v, const int32_t type,
             dx[q] = VF_SUB(c[q + 1], lm);
             dx[q + 1] = VF_SUB(rp, c[q]);
         }
-    for (cc = 0; cc < 2; cc++) {
-        VF m0, m1, p0, p1;
-        kpairp(p, type, cc * sl - row, &m0, &m1);
-        kpairp(p, type, cc * sl + 2 * row, &p0, &p1);
-        dy[4 * cc] = VF_SUB(c[2 + 4 * cc], m0);
-        dy[1 + 4 * cc] = VF_SUB(c[3 + 4 * cc], m1);
-        dy[2 + 4 * cc] = VF_SUB(p0, c[4 * cc]);
-        dy[3 + 4 * cc] = VF_SUB(p1, c[1 + 4 * cc]);
+    for (i = 0; i < 2; i++) {
+        kpairp(p, type, i * sl - row, &ym[i][0], &ym[i][1]);
+        kpairp(p, type, i * sl + 2 * row, &yp[i][0], &yp[i][1]);
+        kpairp(p, type, i * row - sl, &zm[i][0], &zm[i][1]);
+        kpairp(p, type, i * row + 2 * sl, &zp[i][0], &zp[i][1]);
     }
-    for (b = 0; b < 2; b++) {
-        VF m0, m1, p0, p1;
-        kpairp(p, type, b * row - sl, &m0, &m1);
-        kpairp(p, type, b * row + 2 * sl, &p0, &p1);
-        dz[2 * b] = VF_SUB(c[2 * b + 4], m0);
-        dz[1 + 2 * b] = VF_SUB(c[2 * b + 5], m1);
-        dz[2 * b + 4] = VF_SUB(p0, c[2 * b]);
-        dz[2 * b + 5] = VF_SUB(p1, c[2 * b + 1]);
-    }
-    g[0] = VF_DIV(klerp8(dx, fx, fy, fz), VF_SET1(2.0f * v->s[0]));
-    g[1] = VF_DIV(klerp8(dy, fx, fy, fz), VF_SET1(2.0f * v->s[1]));
-    g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
+    kgrad_voxel_end(v, c, dx, ym, yp, zm, zp, fx, fy, fz, g);
 }
 
 /* SPEC 4 voxel gradient (ec__grad_voxel_ty, lane by lane): 20 pair reads
@@ -456,8 +463,8 @@ EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
     VI oxm = VI_MUL(VI_MAX(VI_SUB(ix, one), zero), e);
     VI oxr = VI_MUL(VI_MIN(VI_ADD(ix, one), VI_SET1(v->n[0] - 2)), e);
     VI oy[2], oz[2], oym, oyp, ozm, ozp;
-    VF c[8], dx[8], dy[8], dz[8];
-    int b, cc;
+    VF c[8], dx[8], ym[2][2], yp[2][2], zm[2][2], zp[2][2];
+    int b, cc, i;
     if (type != EC_U8) {
         /* 1 <= i and i + 2 <= n - 1 on every axis, in every lane */
         VI in = VI_AND(VI_AND(VI_CMPGT(ix, zero), VI_CMPGT(VI_SET1(v->n[0] - 2), ix)),
@@ -493,27 +500,13 @@ EC_INLINE void kgrad_voxel(const ec_volume *v, const int32_t type, kvec3 u,
             dx[q] = VF_SUB(c[q + 1], lm);
             dx[q + 1] = VF_SUB(rp, c[q]);
         }
-    for (cc = 0; cc < 2; cc++) {
-        VF m0, m1, p0, p1;
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oym), oz[cc]), &m0, &m1);
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oyp), oz[cc]), &p0, &p1);
-        dy[4 * cc] = VF_SUB(c[2 + 4 * cc], m0);
-        dy[1 + 4 * cc] = VF_SUB(c[3 + 4 * cc], m1);
-        dy[2 + 4 * cc] = VF_SUB(p0, c[4 * cc]);
-        dy[3 + 4 * cc] = VF_SUB(p1, c[1 + 4 * cc]);
+    for (i = 0; i < 2; i++) {
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oym), oz[i]), &ym[i][0], &ym[i][1]);
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oyp), oz[i]), &yp[i][0], &yp[i][1]);
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[i]), ozm), &zm[i][0], &zm[i][1]);
+        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[i]), ozp), &zp[i][0], &zp[i][1]);
     }
-    for (b = 0; b < 2; b++) {
-        VF m0, m1, p0, p1;
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[b]), ozm), &m0, &m1);
-        kpair(v, type, VI_ADD(VI_ADD(ox0, oy[b]), ozp), &p0, &p1);
-        dz[2 * b] = VF_SUB(c[2 * b + 4], m0);
-        dz[1 + 2 * b] = VF_SUB(c[2 * b + 5], m1);
-        dz[2 * b + 4] = VF_SUB(p0, c[2 * b]);
-        dz[2 * b + 5] = VF_SUB(p1, c[2 * b + 1]);
-    }
-    g[0] = VF_DIV(klerp8(dx, fx, fy, fz), VF_SET1(2.0f * v->s[0]));
-    g[1] = VF_DIV(klerp8(dy, fx, fy, fz), VF_SET1(2.0f * v->s[1]));
-    g[2] = VF_DIV(klerp8(dz, fx, fy, fz), VF_SET1(2.0f * v->s[2]));
+    kgrad_voxel_end(v, c, dx, ym, yp, zm, zp, fx, fy, fz, g);
 }
 
 /* Lanes j .. j+W-1 of a slot table row: 8 slots, one permute in AVX2;
