@@ -173,9 +173,9 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
             if (!(ue >= 0.0 && ue <= top)) kin = kout;
             continue;
         }
-        /* the guesses are only where the exact searches start */
-        /* an eye inside the domain (every endoscopic camera) has
-         * sample 0 inside on each axis: no search for where it enters */
+        /* the guesses are only where the exact searches start; an eye
+         * inside the domain (every endoscopic camera) has sample 0 inside
+         * on each axis, and no search for where the ray enters */
         if (ud > 0.0) {
             /* u >= 0 becomes true, then u <= n-1 becomes false */
             lo = axis_ok(fr, ray, a, 0, 0) ? 0
@@ -583,9 +583,9 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
     return mask;
 }
 
-/* Position (coord's operations) and direction of queued lane j. */
-static inline float lane_pos(const ec__shadeq *q, int32_t j, float t,
-                             float u[3], float d[3])
+/* Position at t (coord's operations) and direction of queued lane j. */
+static inline void lane_pos(const ec__shadeq *q, int32_t j, float t,
+                            float u[3], float d[3])
 {
     int32_t s = q->slot[j];
     int a;
@@ -593,7 +593,6 @@ static inline float lane_pos(const ec__shadeq *q, int32_t j, float t,
         u[a] = q->ue[a][s] + t * q->ud[a][s];
         d[a] = q->d[a][s];
     }
-    return t;
 }
 
 EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__shadeq *q,
