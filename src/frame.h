@@ -132,8 +132,7 @@ typedef struct ec__ray {
 } ec__ray;
 
 typedef struct ec__ray_out {
-    float rgba[4];         /* opacity in rgba[3]; colour goes to ec__march's
-                              dst (rgba[0..2] are 0) */
+    float alpha;           /* opacity; the colour goes to ec__march's dst */
     float z, s;
     int32_t k_first;       /* first non-empty sample, -1 none */
     int32_t k_dblock;      /* first sample in a non-transparent leaf, -1 */

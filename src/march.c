@@ -850,7 +850,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     const float a_stop = fr->a_stop;
     int32_t k = k_start > r->k_in ? k_start : r->k_in;
     const int32_t k_out = r->k_out;
-    float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    float acc_a = 0.0f;    /* opacity; the colour accumulates in dst */
     double accd[4] = {0.0, 0.0, 0.0, 0.0};
     uint32_t samples = 0;
     int colour, was_empty = 1;
@@ -929,7 +929,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
              * operations as ec__composite); the samples up to there are
              * queued for shading, and the queue is shaded in full
              * batches, its colours added in sample order */
-            float a = acc[3];
+            float a = acc_a;
             for (j = 0; j < m; j++) {
                 float wj = (1.0f - a) * alpha[lane[j]];
                 a += wj;
@@ -937,7 +937,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
                     enqueue(fr, q, r, dst, k + lane[j], val[lane[j]], wj);
                 if (a >= a_stop) break;
             }
-            acc[3] = a;
+            acc_a = a;
         }
         if (j < m) {
             samples += (uint32_t)lane[j] + 1u;
@@ -953,9 +953,8 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             dst[1] = (float)accd[1];
             dst[2] = (float)accd[2];
         }
-        acc[3] = (float)accd[3];
+        acc_a = (float)accd[3];
     }
-    o->rgba[0] = o->rgba[1] = o->rgba[2] = 0.0f;
-    o->rgba[3] = acc[3];
+    o->alpha = acc_a;
     o->samples = samples;
 }

@@ -491,10 +491,10 @@ static void put(const ec__frame *fr, int32_t x, int32_t y,
 {
     size_t xs = (size_t)x, ys = (size_t)y;
     /* the colour channels are ec__march's dst */
-    if (fr->rgba) fr->rgba[ys * fr->rgba_rs + 4 * xs + 3] = o->rgba[3];
+    if (fr->rgba) fr->rgba[ys * fr->rgba_rs + 4 * xs + 3] = o->alpha;
     if (fr->z) fr->z[ys * fr->z_rs + xs] = o->z;
     if (fr->s) fr->s[ys * fr->s_rs + xs] = o->s;
-    if (fr->alpha) fr->alpha[ys * fr->alpha_rs + xs] = o->rgba[3];
+    if (fr->alpha) fr->alpha[ys * fr->alpha_rs + xs] = o->alpha;
 }
 
 static double sin_between(const float a[3], const float b[3])
