@@ -49,6 +49,12 @@ typedef struct ec__kern {
      * fr->shade.on with the gradient fr->gradient; rgb[c * EC__BATCH + j]. */
     void (*shade)(const struct ec__frame *fr, const ec__shadeq *q,
                   float *rgb);
+    /* Mask of the samples k0 .. k0+n-1 (1 <= n <= EC__BATCH_MAX, all
+     * inside the domain) whose cell is not transparent (bit i: the cell
+     * bit of sample k0+i is 0); the others are empty (Lemma 1). Needs
+     * fr->cell_t. The same decisions on every ISA. */
+    uint32_t (*opaque_cells)(const struct ec__frame *fr,
+                             const struct ec__ray *r, int32_t k0, int32_t n);
 } ec__kern;
 
 /* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
@@ -58,6 +64,12 @@ const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v);
 const ec__kern *ec__kern_scalar(int32_t type);
 /* Scalar kernels of nearest interpolation (EC_INTERP_NEAREST). */
 const ec__kern *ec__kern_nearest(int32_t type);
+/* opaque_cells of every kernel table: scalar, from the classification's
+ * per-axis tables (any leaf size); the SIMD kernels call it for leaf
+ * sizes that are not powers of two. */
+uint32_t ec__opaque_cells_scalar(const struct ec__frame *fr,
+                                 const struct ec__ray *r, int32_t k0,
+                                 int32_t n);
 #if EC_HAVE_SIMD
 const ec__kern *ec__kern_sse41(int32_t type);
 const ec__kern *ec__kern_avx2(int32_t type);
@@ -111,6 +123,10 @@ typedef struct ec__frame {
                               that later levels read (3 floats a pixel) */
     int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
     const uint8_t *dist;   /* distance: ec__dist.d (NULL if not allocated) */
+    const uint64_t *cell_t; /* cell transparency bits (classify.h), NULL
+                              if not allocated */
+    int32_t leaf_shift;    /* log2 of the leaf size, -1 if not a power of
+                              two (then opaque_cells takes the tables) */
     /* current level */
     int32_t last_level;
     double r_v, r_b;       /* progressive_paper criteria of this level */
@@ -146,7 +162,9 @@ enum {
                               is the sample after it) */
     EC__M_DBLOCK = 8,      /* record k_dblock (progressive_paper) */
     EC__M_ALPHA = 16,      /* opacity only: no colour, no shading */
-    EC__M_DIST = 32        /* jump by the distance map (distance) */
+    EC__M_DIST = 32,       /* jump by the distance map (distance) */
+    EC__M_TCELLS = 64      /* after an empty batch, pass over the samples
+                              in transparent cells (opaque_cells) */
 };
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);

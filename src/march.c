@@ -263,9 +263,10 @@ static inline size_t blk_index(const ec_pyramid *p, int l, int32_t i, int32_t j,
 }
 
 /* Sample k lies in the transparent leaf block b: jump past the largest
- * transparent block of the pyramid that contains it. */
+ * transparent block of the pyramid that contains it, if that block is at
+ * level min_level or above; else return k (no jump). */
 static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
-                           const int32_t b[3])
+                           const int32_t b[3], int min_level)
 {
     const ec_pyramid *p = fr->pyr;
     const uint8_t *bt = fr->cls->blk_t;
@@ -275,6 +276,7 @@ static int32_t jump_blocks(const ec__frame *fr, const ec__ray *r, int32_t k,
            bt[blk_index(p, l + 1, b[0] >> (l + 1), b[1] >> (l + 1),
                         b[2] >> (l + 1))])
         l++;
+    if (l < min_level) return k;
     for (a = 0; a < 3; a++) {
         int32_t q = b[a] >> l;
         int64_t lo = ((int64_t)q << l) * p->leaf;
@@ -583,6 +585,27 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
     return mask;
 }
 
+/* Cells of samples k0 .. k0+n-1, with the sampler's operations (coord,
+ * ec__cell), against the transparency bits: the mask of those whose cell
+ * is not transparent. */
+uint32_t ec__opaque_cells_scalar(const ec__frame *fr, const ec__ray *r,
+                                 int32_t k0, int32_t n)
+{
+    const ec__class *cl = fr->cls;
+    const int32_t *nb = fr->pyr->nb[0];
+    int32_t i;
+    uint32_t mask = 0;
+    for (i = 0; i < n; i++) {
+        float t = ec__sample_t(fr, k0 + i);
+        int32_t x = ec__cell(coord(r, 0, t), fr->n[0]);
+        int32_t y = ec__cell(coord(r, 1, t), fr->n[1]);
+        int32_t z = ec__cell(coord(r, 2, t), fr->n[2]);
+        if (!ec__cellbit(cl, fr->cell_t, nb, 0, fr->leaf, x, y, z))
+            mask |= 1u << i;
+    }
+    return mask;
+}
+
 /* Position at t (coord's operations) and direction of queued lane j. */
 static inline void lane_pos(const ec__shadeq *q, int32_t j, float t,
                             float u[3], float d[3])
@@ -629,10 +652,10 @@ EC__SCALAR_KERN(f32, EC_F32)
 #undef EC__SCALAR_KERN
 
 static const ec__kern kern_scalar[4] = {
-    {sample_u8, shade_u8},
-    {sample_u16, shade_u16},
-    {sample_i16, shade_i16},
-    {sample_f32, shade_f32}
+    {sample_u8, shade_u8, ec__opaque_cells_scalar},
+    {sample_u16, shade_u16, ec__opaque_cells_scalar},
+    {sample_i16, shade_i16, ec__opaque_cells_scalar},
+    {sample_f32, shade_f32, ec__opaque_cells_scalar}
 };
 
 const ec__kern *ec__kern_scalar(int32_t type)
@@ -702,10 +725,10 @@ EC__NEAREST_KERN(f32, EC_F32)
 #undef EC__NEAREST_KERN
 
 static const ec__kern kern_nearest[4] = {
-    {sample_n_u8, shade_n_u8},
-    {sample_n_u16, shade_n_u16},
-    {sample_n_i16, shade_n_i16},
-    {sample_n_f32, shade_n_f32}
+    {sample_n_u8, shade_n_u8, ec__opaque_cells_scalar},
+    {sample_n_u16, shade_n_u16, ec__opaque_cells_scalar},
+    {sample_n_i16, shade_n_i16, ec__opaque_cells_scalar},
+    {sample_n_f32, shade_n_f32, ec__opaque_cells_scalar}
 };
 
 const ec__kern *ec__kern_nearest(int32_t type)
@@ -896,11 +919,31 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             b = (size_t)bc[0] + (size_t)nb[0] *
                 ((size_t)bc[1] + (size_t)nb[1] * (size_t)bc[2]);
             if (bt[b]) {
-                k = jump_blocks(fr, r, k, bc);
-                continue;
+                /* with the cell test below, a leaf block alone is
+                 * passed faster by testing its samples' cells than by a
+                 * verified jump */
+                int32_t kj = jump_blocks(fr, r, k, bc,
+                                         (flags & EC__M_TCELLS) ? 1 : 0);
+                if (kj != k) {
+                    k = kj;
+                    continue;
+                }
             }
             if ((flags & EC__M_DBLOCK) && o->k_dblock < 0 && !bt[b])
                 o->k_dblock = k;
+        }
+        if ((flags & EC__M_TCELLS) && was_empty) {
+            /* samples in transparent cells are empty (Lemma 1): they are
+             * passed over, and the batch starts at the first one in a
+             * cell that is not */
+            int32_t nn = k_out - k < EC__BATCH_MAX ? k_out - k
+                                                   : EC__BATCH_MAX;
+            uint32_t oc = kern->opaque_cells(fr, r, k, nn);
+            if (oc == 0) {
+                k += nn;
+                continue;
+            }
+            k += lowest_bit(oc);
         }
         if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
         len = was_empty ? EC__BATCH_MAX : EC__BATCH;

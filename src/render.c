@@ -647,7 +647,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             if (dv > L) L = dv;
         }
         if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
-        ec__march(fr, &ray, k0, EC__M_BLOCKS, dst, sq, &o);
+        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_TCELLS, dst, sq, &o);
         break;
     }
     }
@@ -920,6 +920,10 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     fr->dirs = r->dirs;
     fr->kfirst = r->kfirst;
     fr->dist = r->dist.d;
+    fr->cell_t = r->cls.cell_t;
+    fr->leaf_shift = -1;
+    for (a = 1; a <= 5; a++)
+        if (fr->leaf == (1 << a)) fr->leaf_shift = a;
 }
 
 /* Corridors need the float rounding of sample positions, at most

@@ -38,6 +38,9 @@
 #define VI_SRLI _mm256_srli_epi32
 #define VI_SRAI _mm256_srai_epi32
 #define VI_SLLI _mm256_slli_epi32
+#define VI_SRLV _mm256_srlv_epi32
+#define VI_CMPEQ _mm256_cmpeq_epi32
+#define VI_OR _mm256_or_si256
 #define VF_FROMBITS _mm256_castsi256_ps
 #define VF_LOAD _mm256_loadu_ps
 #define VF_STORE _mm256_storeu_ps

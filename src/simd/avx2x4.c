@@ -12,6 +12,7 @@
 #include "simd/vec128.h"
 
 #define KNAME(x) avx2x4_##x
+#define VI_SRLV _mm_srlv_epi32
 /* four 32-bit loads, as in the 8-lane kernels (simd/avx2.c) */
 static inline __m128i avx2x4_gather(const unsigned char *b, __m128i off)
 {

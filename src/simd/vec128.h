@@ -37,6 +37,8 @@
 #define VI_SRLI _mm_srli_epi32
 #define VI_SRAI _mm_srai_epi32
 #define VI_SLLI _mm_slli_epi32
+#define VI_CMPEQ _mm_cmpeq_epi32
+#define VI_OR _mm_or_si128
 #define VF_FROMBITS _mm_castsi128_ps
 #define VF_LOAD _mm_loadu_ps
 #define VF_STORE _mm_storeu_ps
