@@ -647,7 +647,9 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             if (dv > L) L = dv;
         }
         if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
-        ec__march(fr, &ray, k0, EC__M_BLOCKS | EC__M_TCELLS, dst, sq, &o);
+        ec__march(fr, &ray, k0,
+                  EC__M_TCELLS | ((job->first || !fr->corridors) ? EC__M_BLOCKS : 0),
+                  dst, sq, &o);
         break;
     }
     }
