@@ -49,10 +49,12 @@ typedef struct ec__kern {
      * fr->shade.on with the gradient fr->gradient; rgb[c * EC__BATCH + j]. */
     void (*shade)(const struct ec__frame *fr, const ec__shadeq *q,
                   float *rgb);
-    /* Mask of the samples k0 .. k0+n-1 (1 <= n <= EC__BATCH_MAX, all
-     * inside the domain) whose cell is not transparent (bit i: the cell
-     * bit of sample k0+i is 0); the others are empty (Lemma 1). Needs
-     * fr->cell_t. The same decisions on every ISA. */
+    /* Of the samples k0 .. k0+n-1 (1 <= n <= EC__BATCH_MAX, all inside
+     * the domain), the first whose cell is not transparent (its cell bit
+     * is 0): a mask whose lowest set bit is that sample's index, 0 if
+     * every one lies in a transparent cell (all empty, Lemma 1). Bits
+     * above the lowest are unspecified. Needs fr->cell_t. The same
+     * result on every ISA. */
     uint32_t (*opaque_cells)(const struct ec__frame *fr,
                              const struct ec__ray *r, int32_t k0, int32_t n);
 } ec__kern;

@@ -586,24 +586,23 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
 }
 
 /* Cells of samples k0 .. k0+n-1, with the sampler's operations (coord,
- * ec__cell), against the transparency bits: the mask of those whose cell
- * is not transparent. */
+ * ec__cell), against the transparency bits, up to the first whose cell is
+ * not transparent (ec__kern.opaque_cells). */
 uint32_t ec__opaque_cells_scalar(const ec__frame *fr, const ec__ray *r,
                                  int32_t k0, int32_t n)
 {
     const ec__class *cl = fr->cls;
     const int32_t *nb = fr->pyr->nb[0];
     int32_t i;
-    uint32_t mask = 0;
     for (i = 0; i < n; i++) {
         float t = ec__sample_t(fr, k0 + i);
         int32_t x = ec__cell(coord(r, 0, t), fr->n[0]);
         int32_t y = ec__cell(coord(r, 1, t), fr->n[1]);
         int32_t z = ec__cell(coord(r, 2, t), fr->n[2]);
         if (!ec__cellbit(cl, fr->cell_t, nb, 0, fr->leaf, x, y, z))
-            mask |= 1u << i;
+            return 1u << i;
     }
-    return mask;
+    return 0;
 }
 
 /* Position at t (coord's operations) and direction of queued lane j. */

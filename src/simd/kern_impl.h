@@ -608,7 +608,8 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
 /* ec__kern.opaque_cells: the cells of W samples at a time (kcoord and
  * kcell, the sampler's operations), their bit in the block-major
  * transparency words (classify.h) from shifts and masks of a power-of-two
- * leaf size, one 64-bit word read a lane. */
+ * leaf size; stops after the first W with a cell that is not
+ * transparent. */
 static uint32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
                                     int32_t k0, int32_t n)
 {
@@ -655,8 +656,9 @@ static uint32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
                 VI half = VI_BLEND(lo, hi, VI_CMPGT(bpos, VI_SET1(31)));
                 VI b = VI_AND(VI_SRLV(half, VI_AND(bpos, VI_SET1(31))),
                               VI_SET1(1));
-                mask |= (uint32_t)VF_MASK(VF_FROMBITS(
-                            VI_CMPEQ(b, VI_SET1(0)))) << i;
+                mask = (uint32_t)VF_MASK(VF_FROMBITS(
+                           VI_CMPEQ(b, VI_SET1(0)))) << i;
+                if (mask) break;
                 continue;
             }
         }
@@ -664,6 +666,7 @@ static uint32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
         VI_STORE(bo, bpos);
         for (l = 0; l < W; l++)
             mask |= (uint32_t)(~(bits[wo[l]] >> bo[l]) & 1u) << (i + l);
+        if (mask) break;
     }
     return mask & ((1u << n) - 1u);
 }
