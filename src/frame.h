@@ -53,7 +53,7 @@ typedef struct ec__kern {
      * the domain), the first whose cell is not transparent (its cell bit
      * is 0): a mask whose lowest set bit is that sample's index, 0 if
      * every one lies in a transparent cell (all empty, Lemma 1). Bits
-     * above the lowest are unspecified. Needs fr->cell_t. The same
+     * above the lowest are unspecified. Needs fr->cls->cell_t. The same
      * result on every ISA. */
     uint32_t (*opaque_cells)(const struct ec__frame *fr,
                              const struct ec__ray *r, int32_t k0, int32_t n);
@@ -125,8 +125,6 @@ typedef struct ec__frame {
                               that later levels read (3 floats a pixel) */
     int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
     const uint8_t *dist;   /* distance: ec__dist.d (NULL if not allocated) */
-    const uint64_t *cell_t; /* cell transparency bits (classify.h), NULL
-                              if not allocated */
     int32_t leaf_shift;    /* log2 of the leaf size, -1 if not a power of
                               two (then opaque_cells takes the tables) */
     /* current level */

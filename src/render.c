@@ -922,7 +922,6 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     fr->dirs = r->dirs;
     fr->kfirst = r->kfirst;
     fr->dist = r->dist.d;
-    fr->cell_t = r->cls.cell_t;
     fr->leaf_shift = -1;
     for (a = 1; a <= 5; a++)
         if (fr->leaf == (1 << a)) fr->leaf_shift = a;

@@ -617,7 +617,7 @@ static uint32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
     const int32_t *nb = fr->pyr->nb[0];
     const int32_t wpb = fr->cls->wpb;
     const VI bm = VI_SET1((1 << (sh < 0 ? 0 : sh)) - 1);
-    const uint64_t *bits = fr->cell_t;
+    const uint64_t *bits = fr->cls->cell_t;
     int32_t i;
     uint32_t mask = 0;
     if (sh < 0) return ec__opaque_cells_scalar(fr, r, k0, n);
