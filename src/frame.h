@@ -49,14 +49,13 @@ typedef struct ec__kern {
      * fr->shade.on with the gradient fr->gradient; rgb[c * EC__BATCH + j]. */
     void (*shade)(const struct ec__frame *fr, const ec__shadeq *q,
                   float *rgb);
-    /* Of the samples k0 .. k0+n-1 (1 <= n <= EC__BATCH_MAX, all inside
-     * the domain), the first whose cell is not transparent (its cell bit
-     * is 0): a mask whose lowest set bit is that sample's index, 0 if
-     * every one lies in a transparent cell (all empty, Lemma 1). Bits
-     * above the lowest are unspecified. Needs fr->cls->cell_t. The same
-     * result on every ISA. */
-    uint32_t (*opaque_cells)(const struct ec__frame *fr,
-                             const struct ec__ray *r, int32_t k0, int32_t n);
+    /* Of the samples k0 .. k0+n-1 (n >= 1, all inside the domain), the
+     * index i (0 <= i < n) of the first whose cell is not transparent
+     * (its cell bit is 0), n if every one lies in a transparent cell (all
+     * empty, Lemma 1). Needs fr->cls->cell_t. The same result on every
+     * ISA. */
+    int32_t (*opaque_cells)(const struct ec__frame *fr,
+                            const struct ec__ray *r, int32_t k0, int32_t n);
 } ec__kern;
 
 /* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
@@ -69,9 +68,9 @@ const ec__kern *ec__kern_nearest(int32_t type);
 /* opaque_cells of every kernel table: scalar, from the classification's
  * per-axis tables (any leaf size); the SIMD kernels call it for leaf
  * sizes that are not powers of two. */
-uint32_t ec__opaque_cells_scalar(const struct ec__frame *fr,
-                                 const struct ec__ray *r, int32_t k0,
-                                 int32_t n);
+int32_t ec__opaque_cells_scalar(const struct ec__frame *fr,
+                                const struct ec__ray *r, int32_t k0,
+                                int32_t n);
 #if EC_HAVE_SIMD
 const ec__kern *ec__kern_sse41(int32_t type);
 const ec__kern *ec__kern_avx2(int32_t type);

@@ -588,8 +588,8 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
 /* Cells of samples k0 .. k0+n-1, with the sampler's operations (coord,
  * ec__cell), against the transparency bits, up to the first whose cell is
  * not transparent (ec__kern.opaque_cells). */
-uint32_t ec__opaque_cells_scalar(const ec__frame *fr, const ec__ray *r,
-                                 int32_t k0, int32_t n)
+int32_t ec__opaque_cells_scalar(const ec__frame *fr, const ec__ray *r,
+                                int32_t k0, int32_t n)
 {
     const ec__class *cl = fr->cls;
     const int32_t *nb = fr->pyr->nb[0];
@@ -600,9 +600,9 @@ uint32_t ec__opaque_cells_scalar(const ec__frame *fr, const ec__ray *r,
         int32_t y = ec__cell(coord(r, 1, t), fr->n[1]);
         int32_t z = ec__cell(coord(r, 2, t), fr->n[2]);
         if (!ec__cellbit(cl, cl->cell_t, nb, 0, fr->leaf, x, y, z))
-            return 1u << i;
+            return i;
     }
-    return 0;
+    return n;
 }
 
 /* Position at t (coord's operations) and direction of queued lane j. */
@@ -934,15 +934,14 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         if ((flags & EC__M_TCELLS) && was_empty) {
             /* samples in transparent cells are empty (Lemma 1): they are
              * passed over, and the batch starts at the first one in a
-             * cell that is not */
-            int32_t nn = k_out - k < EC__BATCH_MAX ? k_out - k
-                                                   : EC__BATCH_MAX;
-            uint32_t oc = kern->opaque_cells(fr, r, k, nn);
-            if (oc == 0) {
-                k += nn;
-                continue;
-            }
-            k += lowest_bit(oc);
+             * cell that is not. Rays that jump blocks test a batch's
+             * worth at a time, to try a jump at each batch head; the
+             * others test up to the end of the ray in one call. */
+            int32_t nn = k_out - k, i;
+            if (skip && nn > EC__BATCH_MAX) nn = EC__BATCH_MAX;
+            i = kern->opaque_cells(fr, r, k, nn);
+            k += i;
+            if (i == nn) continue;
         }
         if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
         len = was_empty ? EC__BATCH_MAX : EC__BATCH;

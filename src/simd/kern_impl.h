@@ -605,70 +605,75 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
     }
 }
 
-/* ec__kern.opaque_cells: the cells of W samples at a time (kcoord and
- * kcell, the sampler's operations), their bit in the block-major
- * transparency words (classify.h) from shifts and masks of a power-of-two
- * leaf size; stops after the first W with a cell that is not
- * transparent. */
-static uint32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
-                                    int32_t k0, int32_t n)
+/* The mask of the lanes of samples kk whose cell (kcoord and kcell, the
+ * sampler's operations) is not transparent: their bit in the block-major
+ * transparency words (classify.h), from shifts and masks of a
+ * power-of-two leaf size sh. */
+EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
+                                 VI kk, int32_t sh, const uint64_t *bits)
+{
+    const int32_t *nb = fr->pyr->nb[0];
+    const VI bm = VI_SET1((1 << sh) - 1);
+    VF t;
+    kvec3 u = kcoord(fr, r, kk, &t);
+    VI cx = kcell(u.x, fr->n[0]), cy = kcell(u.y, fr->n[1]);
+    VI cz = kcell(u.z, fr->n[2]);
+    /* cells are >= 0 in the domain: shifts are floor divisions */
+    VI blk = VI_ADD(VI_SRLI(cx, sh),
+                    VI_MUL(VI_SET1(nb[0]),
+                           VI_ADD(VI_SRLI(cy, sh),
+                                  VI_MUL(VI_SET1(nb[1]), VI_SRLI(cz, sh)))));
+    VI bit = VI_ADD(VI_AND(cx, bm),
+                    VI_ADD(VI_SLLI(VI_AND(cy, bm), sh),
+                           VI_SLLI(VI_AND(cz, bm), 2 * sh)));
+    VI word = VI_ADD(VI_MUL(blk, VI_SET1(fr->cls->wpb)), VI_SRLI(bit, 6));
+    VI bpos = VI_AND(bit, VI_SET1(63));
+    int32_t wo[W], bo[W], l;
+    uint32_t mask = 0;
+    VI_STORE(wo, word);
+#ifdef VI_SRLV
+    {
+        /* the usual case: every lane's bit is in the word of the first
+         * or of the last lane; both are read once and the bits are taken
+         * with per-lane shifts */
+        VI in0 = VI_CMPEQ(word, VI_SET1(wo[0]));
+        VI in1 = VI_CMPEQ(word, VI_SET1(wo[W - 1]));
+        if (VF_MASK(VF_FROMBITS(VI_OR(in0, in1))) == (1 << W) - 1) {
+            const uint64_t a0 = bits[wo[0]], a1 = bits[wo[W - 1]];
+            VI lo = VI_BLEND(VI_SET1((int32_t)(uint32_t)a1),
+                             VI_SET1((int32_t)(uint32_t)a0), in0);
+            VI hi = VI_BLEND(VI_SET1((int32_t)(uint32_t)(a1 >> 32)),
+                             VI_SET1((int32_t)(uint32_t)(a0 >> 32)), in0);
+            VI half = VI_BLEND(lo, hi, VI_CMPGT(bpos, VI_SET1(31)));
+            VI b = VI_AND(VI_SRLV(half, VI_AND(bpos, VI_SET1(31))),
+                          VI_SET1(1));
+            return (uint32_t)VF_MASK(VF_FROMBITS(VI_CMPEQ(b, VI_SET1(0))));
+        }
+    }
+#endif
+    VI_STORE(bo, bpos);
+    for (l = 0; l < W; l++)
+        mask |= (uint32_t)(~(bits[wo[l]] >> bo[l]) & 1u) << l;
+    return mask;
+}
+
+/* ec__kern.opaque_cells: W samples a step, up to the first with a cell
+ * that is not transparent. Lanes past n repeat sample n-1, so the lowest
+ * set bit is below n. */
+static int32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
+                                   int32_t k0, int32_t n)
 {
     const int32_t sh = fr->leaf_shift;
-    const int32_t *nb = fr->pyr->nb[0];
-    const int32_t wpb = fr->cls->wpb;
-    const VI bm = VI_SET1((1 << (sh < 0 ? 0 : sh)) - 1);
     const uint64_t *bits = fr->cls->cell_t;
+    const VI last = VI_SET1(k0 + n - 1);
     int32_t i;
-    uint32_t mask = 0;
     if (sh < 0) return ec__opaque_cells_scalar(fr, r, k0, n);
     for (i = 0; i < n; i += W) {
-        VI kk = VI_MIN(VI_ADD(VI_SET1(k0 + i), VIOTA), VI_SET1(k0 + n - 1));
-        VF t;
-        kvec3 u = kcoord(fr, r, kk, &t);
-        VI cx = kcell(u.x, fr->n[0]), cy = kcell(u.y, fr->n[1]);
-        VI cz = kcell(u.z, fr->n[2]);
-        /* cells are >= 0 in the domain: shifts are floor divisions */
-        VI blk = VI_ADD(VI_SRLI(cx, sh),
-                        VI_MUL(VI_SET1(nb[0]),
-                               VI_ADD(VI_SRLI(cy, sh),
-                                      VI_MUL(VI_SET1(nb[1]),
-                                             VI_SRLI(cz, sh)))));
-        VI bit = VI_ADD(VI_AND(cx, bm),
-                        VI_ADD(VI_SLLI(VI_AND(cy, bm), sh),
-                               VI_SLLI(VI_AND(cz, bm), 2 * sh)));
-        VI word = VI_ADD(VI_MUL(blk, VI_SET1(wpb)), VI_SRLI(bit, 6));
-        VI bpos = VI_AND(bit, VI_SET1(63));
-        int32_t wo[W], bo[W], l;
-        VI_STORE(wo, word);
-#ifdef VI_SRLV
-        {
-            /* the usual case: every lane's bit is in the word of the
-             * first or of the last lane; both are read once and the bits
-             * are taken with per-lane shifts */
-            VI in0 = VI_CMPEQ(word, VI_SET1(wo[0]));
-            VI in1 = VI_CMPEQ(word, VI_SET1(wo[W - 1]));
-            if (VF_MASK(VF_FROMBITS(VI_OR(in0, in1))) == (1 << W) - 1) {
-                const uint64_t a0 = bits[wo[0]], a1 = bits[wo[W - 1]];
-                VI lo = VI_BLEND(VI_SET1((int32_t)(uint32_t)a1),
-                                 VI_SET1((int32_t)(uint32_t)a0), in0);
-                VI hi = VI_BLEND(VI_SET1((int32_t)(uint32_t)(a1 >> 32)),
-                                 VI_SET1((int32_t)(uint32_t)(a0 >> 32)), in0);
-                VI half = VI_BLEND(lo, hi, VI_CMPGT(bpos, VI_SET1(31)));
-                VI b = VI_AND(VI_SRLV(half, VI_AND(bpos, VI_SET1(31))),
-                              VI_SET1(1));
-                mask = (uint32_t)VF_MASK(VF_FROMBITS(
-                           VI_CMPEQ(b, VI_SET1(0)))) << i;
-                if (mask) break;
-                continue;
-            }
-        }
-#endif
-        VI_STORE(bo, bpos);
-        for (l = 0; l < W; l++)
-            mask |= (uint32_t)(~(bits[wo[l]] >> bo[l]) & 1u) << (i + l);
-        if (mask) break;
+        VI kk = VI_MIN(VI_ADD(VI_SET1(k0 + i), VIOTA), last);
+        uint32_t m = kcells_opaque(fr, r, kk, sh, bits);
+        if (m) return i + (int32_t)__builtin_ctz(m);
     }
-    return mask & ((1u << n) - 1u);
+    return n;
 }
 
 /* KSMALL(type), when defined, names narrower kernels that take batches of
