@@ -54,7 +54,7 @@ done
     echo "compiler,$(${CC:-cc} --version 2>/dev/null | head -1 | sed 's/,/ /g')"
     echo "cflags,$(echo "${BENCH_CFLAGS:--O3 -g} -ffp-contract=off" | sed 's/,/ /g')"
     echo "kernel,$(uname -sr)"
-    echo "commit,$(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD 2>/dev/null || echo ' (with local changes)')"
+    echo "commit,$(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD -- . ':(exclude)bench/results' 2>/dev/null || echo ' (with local changes)')"
     echo "load_start,$(cut -d' ' -f1-3 /proc/loadavg)"
     echo "quick,${BENCH_QUICK:-0}"
 } > "$OUT/machine.csv"
