@@ -933,15 +933,12 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         }
         if ((flags & EC__M_TCELLS) && was_empty) {
             /* samples in transparent cells are empty (Lemma 1): they are
-             * passed over, and the batch starts at the first one in a
-             * cell that is not. Rays that jump blocks test a batch's
-             * worth at a time, to try a jump at each batch head; the
-             * others test up to the end of the ray in one call. */
-            int32_t nn = k_out - k, i;
-            if (skip && nn > EC__BATCH_MAX) nn = EC__BATCH_MAX;
-            i = kern->opaque_cells(fr, r, k, nn);
-            k += i;
-            if (i == nn) continue;
+             * passed over, up to the end of the ray in one call, and the
+             * batch starts at the first one in a cell that is not. A
+             * block jump, where the ray takes them, comes first: it can
+             * pass a run of cells the test would read one by one. */
+            k += kern->opaque_cells(fr, r, k, k_out - k);
+            if (k == k_out) continue;
         }
         if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
         len = was_empty ? EC__BATCH_MAX : EC__BATCH;
