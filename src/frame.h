@@ -35,6 +35,19 @@ typedef struct ec__shadeq {
     float *dst[EC__BATCH];
 } ec__shadeq;
 
+/* Index of the lowest set bit of x != 0 (the march's lanes, the cell
+ * test's first cell that is not transparent). */
+static inline int32_t ec__lowest_bit(uint32_t x)
+{
+#if defined(__GNUC__)
+    return (int32_t)__builtin_ctz(x);
+#else
+    int32_t i = 0;
+    while (!(x & 1u)) x >>= 1, i++;
+    return i;
+#endif
+}
+
 /* Sampling kernels of one instruction set and scalar type. Each computes,
  * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
  * so every ISA gives the same bits. */

@@ -792,18 +792,6 @@ static int32_t composite_double(const ec__frame *fr, const ec__ray *r,
 
 /* -------------------------------------------------------------- march */
 
-/* Index of the lowest set bit of x != 0. */
-static inline int32_t lowest_bit(uint32_t x)
-{
-#if defined(__GNUC__)
-    return (int32_t)__builtin_ctz(x);
-#else
-    int32_t i = 0;
-    while (!(x & 1u)) x >>= 1, i++;
-    return i;
-#endif
-}
-
 /* Shades the queued samples and adds their weighted colours to their
  * pixels in queue order, which is each ray's sample order. */
 void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
@@ -950,7 +938,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             k += n;
             continue;
         }
-        for (m = 0; mask; mask &= mask - 1u) lane[m++] = lowest_bit(mask);
+        for (m = 0; mask; mask &= mask - 1u) lane[m++] = ec__lowest_bit(mask);
         if (o->k_first < 0) {
             o->k_first = k + lane[0];
             o->z = ec__sample_t(fr, o->k_first);

@@ -671,7 +671,7 @@ static int32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
     for (i = 0; i < n; i += W) {
         VI kk = VI_MIN(VI_ADD(VI_SET1(k0 + i), VIOTA), last);
         uint32_t m = kcells_opaque(fr, r, kk, sh, bits);
-        if (m) return i + (int32_t)__builtin_ctz(m);
+        if (m) return i + ec__lowest_bit(m);
     }
     return n;
 }
