@@ -55,7 +55,8 @@
  * give the same bits. */
 static inline __m256i avx2_gather(const unsigned char *b, __m256i off)
 {
-    int32_t o[8], x0, x1, x2, x3, x4, x5, x6, x7;
+    uint32_t o[8];   /* offsets are >= 0: no sign extension */
+    int32_t x0, x1, x2, x3, x4, x5, x6, x7;
     __m128i lo, hi;
     _mm256_storeu_si256((__m256i *)(void *)o, off);
     ec_memcpy(&x0, b + o[0], 4);

@@ -16,7 +16,8 @@
 /* four 32-bit loads, as in the 8-lane kernels (simd/avx2.c) */
 static inline __m128i avx2x4_gather(const unsigned char *b, __m128i off)
 {
-    int32_t o[4], x0, x1, x2, x3;
+    uint32_t o[4];   /* offsets are >= 0: no sign extension */
+    int32_t x0, x1, x2, x3;
     _mm_storeu_si128((__m128i *)(void *)o, off);
     ec_memcpy(&x0, b + o[0], 4);
     ec_memcpy(&x1, b + o[1], 4);

@@ -44,7 +44,10 @@ EC_INLINE VF klerp(VF a, VF b, VF f)
 EC_INLINE void klanes(const unsigned char *b, VI off,
                       const unsigned char *p[W])
 {
-    int32_t o[W], l;
+    /* offsets are >= 0 (and below 2^31): read unsigned, they need no
+     * sign extension */
+    uint32_t o[W];
+    int32_t l;
     VI_STORE(o, off);
     for (l = 0; l < W; l++) p[l] = b + o[l];
 }
@@ -180,18 +183,19 @@ EC_INLINE void ktf_pos(const ec__tfmap *t, VF val, VI *eoff, VF *w)
  * one 8-byte load a lane instead of two gathers. */
 EC_INLINE VF ktf_alpha(const ec__tfmap *t, VI eoff, VF w)
 {
-    const float *a2 = t->alpha2;
-    int32_t eo[W], g;
+    const unsigned char *a2 = (const unsigned char *)t->alpha2;
+    uint32_t ao[W];
+    int32_t g;
     __m128 e0[W / 4], e1[W / 4];
-    VI_STORE(eo, eoff);
+    /* eo = 16 m: the pair sits at float 2 m, byte 8 m = eo / 2 */
+    VI_STORE(ao, VI_SRLI(eoff, 1));
     for (g = 0; g < W / 4; g++) {
-        /* eo = 16 m: the pair sits at float 2 m = eo / 8 */
         __m128 p01 = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(),
-                          (const __m64 *)(const void *)(a2 + (eo[4 * g] >> 3))),
-                          (const __m64 *)(const void *)(a2 + (eo[4 * g + 1] >> 3)));
+                          (const __m64 *)(const void *)(a2 + ao[4 * g])),
+                          (const __m64 *)(const void *)(a2 + ao[4 * g + 1]));
         __m128 p23 = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(),
-                          (const __m64 *)(const void *)(a2 + (eo[4 * g + 2] >> 3))),
-                          (const __m64 *)(const void *)(a2 + (eo[4 * g + 3] >> 3)));
+                          (const __m64 *)(const void *)(a2 + ao[4 * g + 2])),
+                          (const __m64 *)(const void *)(a2 + ao[4 * g + 3]));
         e0[g] = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(2, 0, 2, 0));
         e1[g] = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(3, 1, 3, 1));
     }
@@ -210,7 +214,8 @@ EC_INLINE VF ktf_alpha(const ec__tfmap *t, VI eoff, VF w)
 EC_INLINE void ktf_rgb(const ec__tfmap *t, VI eoff, VF w, VF col[3])
 {
     const unsigned char *tb = (const unsigned char *)t->table;
-    int32_t eo[W], g;
+    uint32_t eo[W];
+    int32_t g;
     float wl[W];
     __m128 r[W / 4], gg[W / 4], b[W / 4];
     VI_STORE(eo, eoff);
@@ -253,8 +258,8 @@ EC_INLINE kvec3 kcoord(const ec__frame *fr, const ec__ray *r, VI kk, VF *t)
 }
 
 EC_INLINE uint32_t ksample_ty(const ec__frame *fr, const ec__ray *r,
-                              int32_t k0, int32_t n, float *val, float *alpha,
-                              const int32_t type)
+                              int32_t k0, int32_t n, float *restrict val,
+                              float *restrict alpha, const int32_t type)
 {
     int32_t i;
     uint32_t mask = 0;
@@ -541,35 +546,43 @@ EC_INLINE void kslot_dir(const ec__shadeq *q, int32_t j, VF rd[3])
     rd[2] = kslot_row(q->d[2], q->slot + j);
 }
 
+/* The gradient is taken first, while only the lanes' positions are live;
+ * the directions, the TF colour and t (for the attenuation) are read
+ * after it. */
 EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
                          float *rgb, const int32_t type)
 {
     const ec_volume *v = fr->vol;
     const ec__shade *sh = &fr->shade;
-    const int32_t m = qu->n;
+    const int32_t m = qu->n, mode = fr->gradient, on = sh->on;
+    const int32_t ipow = sh->shininess == (float)(int32_t)sh->shininess &&
+                         sh->shininess <= 256.0f;
+    const int32_t att = sh->k1 != 0.0f || sh->k2 != 0.0f;
     int32_t j;
     for (j = 0; j < m; j += W) {
         int32_t q;
-        VF t, w, col[3];
+        VF w, col[3], g[3];
         VI eo;
-        kvec3 u;
-        VF rd[3];
-        /* the lanes' own rays (kcoord's operations) */
-        kslots(qu, j, &u, rd);
-        t = VF_MUL(VF_CVT(VI_LOAD(qu->k + j)), VF_SET1(fr->dt));
-        u.x = VF_ADD(u.x, VF_MUL(t, rd[0]));
-        u.y = VF_ADD(u.y, VF_MUL(t, rd[1]));
-        u.z = VF_ADD(u.z, VF_MUL(t, rd[2]));
-        kslot_dir(qu, j, rd);
+        if (on) {
+            kvec3 u;
+            VF rd[3], t;
+            /* the lanes' own rays (kcoord's operations) */
+            kslots(qu, j, &u, rd);
+            t = VF_MUL(VF_CVT(VI_LOAD(qu->k + j)), VF_SET1(fr->dt));
+            u.x = VF_ADD(u.x, VF_MUL(t, rd[0]));
+            u.y = VF_ADD(u.y, VF_MUL(t, rd[1]));
+            u.z = VF_ADD(u.z, VF_MUL(t, rd[2]));
+            if (mode == EC_GRADIENT_VOXEL) kgrad_voxel(v, type, u, g);
+            else if (mode == EC_GRADIENT_CELL) kgrad_cell(v, type, u, g);
+            else kgrad_field(v, type, u, g);
+        }
         ktf_pos(&fr->tf, VF_LOAD(qu->val + j), &eo, &w);
         ktf_rgb(&fr->tf, eo, w, col);
-        if (sh->on) {
-            VF g[3], gg, pos, c, f, spec, f0;
+        if (on) {
+            VF rd[3], gg, pos, c, f, spec, f0;
             const VF zero = VF_SET1(0.0f), one = VF_SET1(1.0f);
             int a;
-            if (fr->gradient == EC_GRADIENT_VOXEL) kgrad_voxel(v, type, u, g);
-            else if (fr->gradient == EC_GRADIENT_CELL) kgrad_cell(v, type, u, g);
-            else kgrad_field(v, type, u, g);
+            kslot_dir(qu, j, rd);
             gg = VF_ADD(VF_ADD(VF_MUL(g[0], g[0]), VF_MUL(g[1], g[1])),
                         VF_MUL(g[2], g[2]));
             pos = VF_CMPGT(gg, zero);
@@ -578,8 +591,7 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
             c = VF_AND(VF_FROMBITS(VI_SET1(0x7fffffff)), c);   /* fabsf */
             c = VF_DIV(c, VF_SQRT(gg));
             f = VF_ADD(VF_SET1(sh->ka), VF_MUL(VF_SET1(sh->kd), c));
-            if (sh->shininess == (float)(int32_t)sh->shininess &&
-                sh->shininess <= 256.0f) {
+            if (ipow) {
                 spec = kpow_int(c, (int32_t)sh->shininess);
             } else {
                 float cs[W];
@@ -592,11 +604,12 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
             for (a = 0; a < 3; a++)
                 col[a] = VF_BLEND(VF_MUL(col[a], f0),
                                   VF_ADD(VF_MUL(col[a], f), spec), pos);
-            if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+            if (att) {
+                VF t = VF_MUL(VF_CVT(VI_LOAD(qu->k + j)), VF_SET1(fr->dt));
                 VF den = VF_ADD(VF_ADD(one, VF_MUL(VF_SET1(sh->k1), t)),
                                 VF_MUL(VF_MUL(VF_SET1(sh->k2), t), t));
-                VF att = VF_DIV(one, den);
-                for (a = 0; a < 3; a++) col[a] = VF_MUL(col[a], att);
+                VF at = VF_DIV(one, den);
+                for (a = 0; a < 3; a++) col[a] = VF_MUL(col[a], at);
             }
         }
         VF_STORE(rgb + j, col[0]);
@@ -628,7 +641,8 @@ EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
                            VI_SLLI(VI_AND(cz, bm), 2 * sh)));
     VI word = VI_ADD(VI_MUL(blk, VI_SET1(fr->cls->wpb)), VI_SRLI(bit, 6));
     VI bpos = VI_AND(bit, VI_SET1(63));
-    int32_t wo[W], bo[W], l;
+    uint32_t wo[W], bo[W];
+    int32_t l;
     uint32_t mask = 0;
     VI_STORE(wo, word);
 #ifdef VI_SRLV
@@ -636,8 +650,8 @@ EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
         /* the usual case: every lane's bit is in the word of the first
          * or of the last lane; both are read once and the bits are taken
          * with per-lane shifts */
-        VI in0 = VI_CMPEQ(word, VI_SET1(wo[0]));
-        VI in1 = VI_CMPEQ(word, VI_SET1(wo[W - 1]));
+        VI in0 = VI_CMPEQ(word, VI_SET1((int32_t)wo[0]));
+        VI in1 = VI_CMPEQ(word, VI_SET1((int32_t)wo[W - 1]));
         if (VF_MASK(VF_FROMBITS(VI_OR(in0, in1))) == (1 << W) - 1) {
             const uint64_t a0 = bits[wo[0]], a1 = bits[wo[W - 1]];
             VI lo = VI_BLEND(VI_SET1((int32_t)(uint32_t)a1),

@@ -14,10 +14,10 @@
 static inline __m128i sse41_gather(const unsigned char *b, __m128i off)
 {
     int32_t x0, x1, x2, x3;
-    ec_memcpy(&x0, b + _mm_cvtsi128_si32(off), 4);
-    ec_memcpy(&x1, b + _mm_extract_epi32(off, 1), 4);
-    ec_memcpy(&x2, b + _mm_extract_epi32(off, 2), 4);
-    ec_memcpy(&x3, b + _mm_extract_epi32(off, 3), 4);
+    ec_memcpy(&x0, b + (uint32_t)_mm_cvtsi128_si32(off), 4);
+    ec_memcpy(&x1, b + (uint32_t)_mm_extract_epi32(off, 1), 4);
+    ec_memcpy(&x2, b + (uint32_t)_mm_extract_epi32(off, 2), 4);
+    ec_memcpy(&x3, b + (uint32_t)_mm_extract_epi32(off, 3), 4);
     return _mm_setr_epi32(x0, x1, x2, x3);
 }
 #define VGATHER sse41_gather
