@@ -623,7 +623,8 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
  * transparency words (classify.h), from shifts and masks of a
  * power-of-two leaf size sh. */
 EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
-                                 VI kk, int32_t sh, const uint64_t *bits)
+                                 VI kk, int32_t sh, const uint64_t *bits,
+                                 const int one_word)
 {
     const int32_t *nb = fr->pyr->nb[0];
     const VI bm = VI_SET1((1 << sh) - 1);
@@ -639,11 +640,11 @@ EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
     VI bit = VI_ADD(VI_AND(cx, bm),
                     VI_ADD(VI_SLLI(VI_AND(cy, bm), sh),
                            VI_SLLI(VI_AND(cz, bm), 2 * sh)));
-    VI word = VI_ADD(VI_MUL(blk, VI_SET1(fr->cls->wpb)), VI_SRLI(bit, 6));
-    VI bpos = VI_AND(bit, VI_SET1(63));
-    uint32_t wo[W], bo[W];
-    int32_t l;
-    uint32_t mask = 0;
+    /* one_word: leaves of at most 4^3 cells, a block's bits in one word */
+    VI word = one_word ? blk : VI_ADD(VI_MUL(blk, VI_SET1(fr->cls->wpb)),
+                                      VI_SRLI(bit, 6));
+    VI bpos = one_word ? bit : VI_AND(bit, VI_SET1(63));
+    uint32_t wo[W];
     VI_STORE(wo, word);
 #ifdef VI_SRLV
     {
@@ -665,10 +666,44 @@ EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
         }
     }
 #endif
-    VI_STORE(bo, bpos);
-    for (l = 0; l < W; l++)
-        mask |= (uint32_t)(~(bits[wo[l]] >> bo[l]) & 1u) << l;
-    return mask;
+#if defined(VI_SRLV) && W == 8
+    {
+        /* any words: each lane's own word, shifted by its bit in 64-bit
+         * lanes */
+        const __m256i one = _mm256_set1_epi64x(1), z = _mm256_setzero_si256();
+        __m256i q0 = _mm256_set_epi64x((long long)bits[wo[3]], (long long)bits[wo[2]],
+                                       (long long)bits[wo[1]], (long long)bits[wo[0]]);
+        __m256i q1 = _mm256_set_epi64x((long long)bits[wo[7]], (long long)bits[wo[6]],
+                                       (long long)bits[wo[5]], (long long)bits[wo[4]]);
+        __m256i s0 = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(bpos));
+        __m256i s1 = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(bpos, 1));
+        q0 = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_srlv_epi64(q0, s0), one), z);
+        q1 = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_srlv_epi64(q1, s1), one), z);
+        return (uint32_t)_mm256_movemask_pd(_mm256_castsi256_pd(q0)) |
+               (uint32_t)_mm256_movemask_pd(_mm256_castsi256_pd(q1)) << 4;
+    }
+#elif defined(VI_SRLV) && W == 4
+    {
+        const __m128i one = _mm_set1_epi64x(1), z = _mm_setzero_si128();
+        __m128i q0 = _mm_set_epi64x((long long)bits[wo[1]], (long long)bits[wo[0]]);
+        __m128i q1 = _mm_set_epi64x((long long)bits[wo[3]], (long long)bits[wo[2]]);
+        __m128i s0 = _mm_cvtepu32_epi64(bpos);
+        __m128i s1 = _mm_cvtepu32_epi64(_mm_srli_si128(bpos, 8));
+        q0 = _mm_cmpeq_epi64(_mm_and_si128(_mm_srlv_epi64(q0, s0), one), z);
+        q1 = _mm_cmpeq_epi64(_mm_and_si128(_mm_srlv_epi64(q1, s1), one), z);
+        return (uint32_t)_mm_movemask_pd(_mm_castsi128_pd(q0)) |
+               (uint32_t)_mm_movemask_pd(_mm_castsi128_pd(q1)) << 2;
+    }
+#else
+    {
+        uint32_t bo[W], mask = 0;
+        int32_t l;
+        VI_STORE(bo, bpos);
+        for (l = 0; l < W; l++)
+            mask |= (uint32_t)(~(bits[wo[l]] >> bo[l]) & 1u) << l;
+        return mask;
+    }
+#endif
 }
 
 /* ec__kern.opaque_cells: W samples a step, up to the first with a cell
@@ -682,10 +717,28 @@ static int32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
     const VI last = VI_SET1(k0 + n - 1);
     int32_t i;
     if (sh < 0) return ec__opaque_cells_scalar(fr, r, k0, n);
+    VI kk = VI_ADD(VI_SET1(k0), VIOTA);
+    if (sh == 2) {
+        /* the default leaf size 4, its shifts as constants */
+        for (i = 0; i < n; i += W) {
+            uint32_t m = kcells_opaque(fr, r, VI_MIN(kk, last), 2, bits, 1);
+            if (m) return i + ec__lowest_bit(m);
+            kk = VI_ADD(kk, VI_SET1(W));
+        }
+        return n;
+    }
+    if (sh < 2) {
+        for (i = 0; i < n; i += W) {
+            uint32_t m = kcells_opaque(fr, r, VI_MIN(kk, last), sh, bits, 1);
+            if (m) return i + ec__lowest_bit(m);
+            kk = VI_ADD(kk, VI_SET1(W));
+        }
+        return n;
+    }
     for (i = 0; i < n; i += W) {
-        VI kk = VI_MIN(VI_ADD(VI_SET1(k0 + i), VIOTA), last);
-        uint32_t m = kcells_opaque(fr, r, kk, sh, bits);
+        uint32_t m = kcells_opaque(fr, r, VI_MIN(kk, last), sh, bits, 0);
         if (m) return i + ec__lowest_bit(m);
+        kk = VI_ADD(kk, VI_SET1(W));
     }
     return n;
 }
