@@ -392,6 +392,46 @@ EC_INLINE void kpairp(const unsigned char *const *p, const int32_t type,
     }
 }
 
+/* The 4 voxels x-1 .. x+2 of a 16-bit row at p[l] + c, one 8-byte load
+ * a lane: lo holds the pairs (x-1, x), hi the pairs (x+1, x+2), lane by
+ * lane, as kloadp(p, c) and kloadp(p, c + 4) would. */
+EC_INLINE void krow4(const unsigned char *const *p, ptrdiff_t c, VI *lo,
+                     VI *hi)
+{
+#define KQ(l) _mm_loadl_epi64((const __m128i *)(const void *)(p[l] + c))
+#define KQH(a, l) _mm_castpd_si128(_mm_loadh_pd(_mm_castsi128_pd(a), \
+                      (const double *)(const void *)(p[l] + c)))
+    __m128i a01 = KQH(KQ(0), 1), a23 = KQH(KQ(2), 3);
+#if W == 8
+    __m128i a45 = KQH(KQ(4), 5), a67 = KQH(KQ(6), 7);
+    /* [l0 l1 | l4 l5] and [l2 l3 | l6 l7], two dwords a lane */
+    __m256 y0 = _mm256_castsi256_ps(_mm256_inserti128_si256(
+        _mm256_castsi128_si256(a01), a45, 1));
+    __m256 y1 = _mm256_castsi256_ps(_mm256_inserti128_si256(
+        _mm256_castsi128_si256(a23), a67, 1));
+    *lo = _mm256_castps_si256(_mm256_shuffle_ps(y0, y1, _MM_SHUFFLE(2, 0, 2, 0)));
+    *hi = _mm256_castps_si256(_mm256_shuffle_ps(y0, y1, _MM_SHUFFLE(3, 1, 3, 1)));
+#else
+    __m128 y0 = _mm_castsi128_ps(a01), y1 = _mm_castsi128_ps(a23);
+    *lo = _mm_castps_si128(_mm_shuffle_ps(y0, y1, _MM_SHUFFLE(2, 0, 2, 0)));
+    *hi = _mm_castps_si128(_mm_shuffle_ps(y0, y1, _MM_SHUFFLE(3, 1, 3, 1)));
+#endif
+#undef KQ
+#undef KQH
+}
+
+/* kpairp's two values of the pairs g of a 16-bit type */
+EC_INLINE void kpair16(VI g, const int32_t type, VF *a, VF *b)
+{
+    if (type == EC_U16) {
+        *a = VF_CVT(VI_AND(g, VI_SET1(0xffff)));
+        *b = VF_CVT(VI_SRLI(g, 16));
+    } else {
+        *a = VF_CVT(VI_SRAI(VI_SLLI(g, 16), 16));
+        *b = VF_CVT(VI_SRAI(g, 16));
+    }
+}
+
 /* The end of the voxel gradient, shared by both read paths: D_y and D_z
  * at the corners from the corner values c and the pairs (x, x+1) of the
  * rows one below (ym, zm) and two above (yp, zp) the cell along y (for
@@ -437,8 +477,15 @@ EC_INLINE void kgrad_voxel_in(const ec_volume *v, const int32_t type,
             const ptrdiff_t yz = b * row + cc * sl;
             VF lm, rp;
             int q = 2 * b + 4 * cc;
-            kpairp(p, type, yz - e, &lm, &c[q]);
-            kpairp(p, type, yz + e, &c[q + 1], &rp);
+            if (type == EC_U16 || type == EC_I16) {
+                VI lo, hi;
+                krow4(p, yz - e, &lo, &hi);
+                kpair16(lo, type, &lm, &c[q]);
+                kpair16(hi, type, &c[q + 1], &rp);
+            } else {
+                kpairp(p, type, yz - e, &lm, &c[q]);
+                kpairp(p, type, yz + e, &c[q + 1], &rp);
+            }
             dx[q] = VF_SUB(c[q + 1], lm);
             dx[q + 1] = VF_SUB(rp, c[q]);
         }
