@@ -374,18 +374,24 @@ EC_INLINE VF klerp8(const VF c[8], VF fx, VF fy, VF fz)
     return klerp(klerp(x00, x10, fy), klerp(x01, x11, fy), fz);
 }
 
+/* The two values of the voxel pairs g of a 16-bit type (low half first) */
+EC_INLINE void kpair16(VI g, const int32_t type, VF *a, VF *b)
+{
+    if (type == EC_U16) {
+        *a = VF_CVT(VI_AND(g, VI_SET1(0xffff)));
+        *b = VF_CVT(VI_SRLI(g, 16));
+    } else {
+        *a = VF_CVT(VI_SRAI(VI_SLLI(g, 16), 16));
+        *b = VF_CVT(VI_SRAI(g, 16));
+    }
+}
+
 /* kpair's voxel pairs at p[l] + c, for the 16-bit types and f32. */
 EC_INLINE void kpairp(const unsigned char *const *p, const int32_t type,
                       ptrdiff_t c, VF *a, VF *b)
 {
-    if (type == EC_U16) {
-        VI g = kloadp(p, c);
-        *a = VF_CVT(VI_AND(g, VI_SET1(0xffff)));
-        *b = VF_CVT(VI_SRLI(g, 16));
-    } else if (type == EC_I16) {
-        VI g = kloadp(p, c);
-        *a = VF_CVT(VI_SRAI(VI_SLLI(g, 16), 16));
-        *b = VF_CVT(VI_SRAI(g, 16));
+    if (type == EC_U16 || type == EC_I16) {
+        kpair16(kloadp(p, c), type, a, b);
     } else {
         *a = VF_FROMBITS(kloadp(p, c));
         *b = VF_FROMBITS(kloadp(p, c + 4));
@@ -418,18 +424,6 @@ EC_INLINE void krow4(const unsigned char *const *p, ptrdiff_t c, VI *lo,
 #endif
 #undef KQ
 #undef KQH
-}
-
-/* kpairp's two values of the pairs g of a 16-bit type */
-EC_INLINE void kpair16(VI g, const int32_t type, VF *a, VF *b)
-{
-    if (type == EC_U16) {
-        *a = VF_CVT(VI_AND(g, VI_SET1(0xffff)));
-        *b = VF_CVT(VI_SRLI(g, 16));
-    } else {
-        *a = VF_CVT(VI_SRAI(VI_SLLI(g, 16), 16));
-        *b = VF_CVT(VI_SRAI(g, 16));
-    }
 }
 
 /* The end of the voxel gradient, shared by both read paths: D_y and D_z
@@ -756,38 +750,32 @@ EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
 /* ec__kern.opaque_cells: W samples a step, up to the first with a cell
  * that is not transparent. Lanes past n repeat sample n-1, so the lowest
  * set bit is below n. */
+EC_INLINE int32_t kcells_run(const ec__frame *fr, const ec__ray *r,
+                              int32_t k0, int32_t n, int32_t sh,
+                              const uint64_t *bits, const int one_word)
+{
+    const VI last = VI_SET1(k0 + n - 1);
+    VI kk = VI_ADD(VI_SET1(k0), VIOTA);
+    int32_t i;
+    for (i = 0; i < n; i += W) {
+        uint32_t m = kcells_opaque(fr, r, VI_MIN(kk, last), sh, bits,
+                                   one_word);
+        if (m) return i + ec__lowest_bit(m);
+        kk = VI_ADD(kk, VI_SET1(W));
+    }
+    return n;
+}
+
 static int32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
                                    int32_t k0, int32_t n)
 {
     const int32_t sh = fr->leaf_shift;
     const uint64_t *bits = fr->cls->cell_t;
-    const VI last = VI_SET1(k0 + n - 1);
-    int32_t i;
     if (sh < 0) return ec__opaque_cells_scalar(fr, r, k0, n);
-    VI kk = VI_ADD(VI_SET1(k0), VIOTA);
-    if (sh == 2) {
-        /* the default leaf size 4, its shifts as constants */
-        for (i = 0; i < n; i += W) {
-            uint32_t m = kcells_opaque(fr, r, VI_MIN(kk, last), 2, bits, 1);
-            if (m) return i + ec__lowest_bit(m);
-            kk = VI_ADD(kk, VI_SET1(W));
-        }
-        return n;
-    }
-    if (sh < 2) {
-        for (i = 0; i < n; i += W) {
-            uint32_t m = kcells_opaque(fr, r, VI_MIN(kk, last), sh, bits, 1);
-            if (m) return i + ec__lowest_bit(m);
-            kk = VI_ADD(kk, VI_SET1(W));
-        }
-        return n;
-    }
-    for (i = 0; i < n; i += W) {
-        uint32_t m = kcells_opaque(fr, r, VI_MIN(kk, last), sh, bits, 0);
-        if (m) return i + ec__lowest_bit(m);
-        kk = VI_ADD(kk, VI_SET1(W));
-    }
-    return n;
+    /* the default leaf size 4 with its shifts as constants */
+    if (sh == 2) return kcells_run(fr, r, k0, n, 2, bits, 1);
+    if (sh < 2) return kcells_run(fr, r, k0, n, sh, bits, 1);
+    return kcells_run(fr, r, k0, n, sh, bits, 0);
 }
 
 /* KSMALL(type), when defined, names narrower kernels that take batches of
