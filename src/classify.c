@@ -19,7 +19,7 @@
  *
  * Cost: O(blocks) for the pyramid; cells are visited one by one only in
  * leaf blocks that straddle the TF's zero set (neither transparent nor
- * solid), and neighbourhood bits only next to such blocks.
+ * solid).
  */
 #include "render_internal.h"
 
@@ -72,7 +72,7 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
     c->blk_t = (uint8_t *)ec__calloc(ctx, pyr->n_blocks, 1);
     c->blk_n = (uint8_t *)ec__calloc(ctx, npb, 1);
     {
-        int32_t mx = pyr->leaf + 2;
+        int32_t mx = 0;
         for (a = 0; a < 3; a++) mx = c->pb[a] > mx ? c->pb[a] : mx;
         c->line_size = (size_t)mx + 2;
         c->scratch_line = (uint8_t *)ec__calloc(ctx, (size_t)n_workers,
@@ -124,13 +124,6 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
         c->cell_t = (uint64_t *)ec__calloc(ctx, nb * (size_t)c->wpb, 8);
         if (!c->scratch_id || !c->cell_t) goto oom;
     }
-    if (cells >= 2) {
-        size_t e2 = (size_t)pyr->leaf + 2;
-        c->scratch_t = (uint8_t *)ec__calloc(ctx, (size_t)n_workers * e2 * e2 * e2,
-                                             1);
-        c->cell_n = (uint64_t *)ec__calloc(ctx, npb * (size_t)c->wpb, 8);
-        if (!c->scratch_t || !c->cell_n) goto oom;
-    }
     return EC_OK;
 oom:
     ec__class_free(ctx, c);
@@ -144,23 +137,20 @@ void ec__class_free(const ec_ctx *ctx, ec__class *c)
     ec__free(ctx, c->blk_n);
     ec__free(ctx, c->blk_nh);
     ec__free(ctx, c->cell_t);
-    ec__free(ctx, c->cell_n);
     ec__free(ctx, c->nzc);
     ec__free(ctx, c->zrun);
     ec__free(ctx, c->scratch_id);
-    ec__free(ctx, c->scratch_t);
     ec__free(ctx, c->scratch_line);
     c->scratch_line = NULL;
     c->zrun = NULL;
     c->scratch_id = NULL;
-    c->scratch_t = NULL;
     for (a = 0; a < 3; a++) {
         ec__free(ctx, c->cdiv[a]);
         ec__free(ctx, c->cmod[a]);
         c->cdiv[a] = c->cmod[a] = NULL;
     }
     c->blk_t = c->blk_n = c->blk_nh = NULL;
-    c->cell_t = c->cell_n = NULL;
+    c->cell_t = NULL;
     c->nzc = NULL;
 }
 
@@ -228,16 +218,6 @@ static void fill_block(uint64_t *w, int32_t wpb, int32_t bits, int v)
     }
 }
 
-/* Transparency bit of a real cell, or 1 outside the grid. */
-static int cell_clear(const ec_pyramid *pyr, const ec__class *c, int32_t x,
-                      int32_t y, int32_t z)
-{
-    if (x < 0 || y < 0 || z < 0 || x >= pyr->nc[0] || y >= pyr->nc[1] ||
-        z >= pyr->nc[2])
-        return 1;
-    return ec__cellbit(c, c->cell_t, pyr->nb[0], 0, pyr->leaf, x, y, z);
-}
-
 typedef struct cls_job {
     const ec_pyramid *pyr;
     const ec__tfmap *tf;
@@ -302,70 +282,6 @@ static void cells_t_slab(void *arg, int32_t worker, int32_t bk)
         }
 }
 
-/* Neighbourhood bits of the padded blocks of slab item - 1, a block at a
- * time: a block with the NB bit has all cells set; a solid real block has
- * none (each of its cells is itself opaque); others are computed cell by
- * cell from the transparency bits of the block and a one-cell border
- * (pool job, after every cells_t_slab). */
-static void cells_n_slab(void *arg, int32_t worker, int32_t item)
-{
-    const cls_job *jb = (const cls_job *)arg;
-    const ec_pyramid *pyr = jb->pyr;
-    ec__class *c = jb->c;
-    const int32_t B = pyr->leaf, *nb = pyr->nb[0];
-    const int32_t bits = B * B * B, wpb = c->wpb, bk = item - 1;
-    int32_t bi, bj, i, j, k;
-    size_t b;
-    for (bj = -1; bj <= nb[1]; bj++)
-        for (bi = -1; bi <= nb[0]; bi++) {
-            size_t pbi = (size_t)(bi + 1) + (size_t)c->pb[0] *
-                         ((size_t)(bj + 1) + (size_t)c->pb[1] * (bk + 1));
-            uint64_t *w = c->cell_n + pbi * (size_t)wpb;
-            int real = bi >= 0 && bj >= 0 && bk >= 0 && bi < nb[0] &&
-                       bj < nb[1] && bk < nb[2];
-            if (c->blk_n[pbi]) {
-                fill_block(w, wpb, bits, 1);
-                continue;
-            }
-            fill_block(w, wpb, bits, 0);
-            if (real) {
-                b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
-                {
-                    const uint64_t *t = c->cell_t + b * (size_t)wpb;
-                    int32_t q, any = 0;
-                    for (q = 0; q < wpb; q++) any |= t[q] != 0;
-                    if (!any) continue;
-                }
-            }
-            {
-                /* cell bits of the block and a one-cell border */
-                const int32_t E = B + 2;
-                uint8_t *t = c->scratch_t + (size_t)worker * E * E * E;
-                int32_t x0 = bi * B - 1, y0 = bj * B - 1, z0 = bk * B - 1;
-                for (k = 0; k < E; k++)
-                    for (j = 0; j < E; j++)
-                        for (i = 0; i < E; i++)
-                            t[i + E * (j + E * k)] = (uint8_t)cell_clear(
-                                pyr, c, x0 + i, y0 + j, z0 + k);
-                {
-                    int32_t dd[3];
-                    dd[0] = dd[1] = dd[2] = E;
-                    erode3(t, dd, c->scratch_line +
-                                      (size_t)worker * c->line_size);
-                }
-                for (k = 1; k <= B; k++)
-                    for (j = 1; j <= B; j++)
-                        for (i = 1; i <= B; i++) {
-                            size_t bit;
-                            if (!t[i + E * (j + E * k)]) continue;
-                            bit = (size_t)(i - 1) + (size_t)B *
-                                  ((size_t)(j - 1) + (size_t)B * (k - 1));
-                            w[bit >> 6] |= (uint64_t)1 << (bit & 63);
-                        }
-            }
-        }
-}
-
 void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
                   ec__pool *pool)
 {
@@ -414,6 +330,5 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
         jb.tf = tf;
         jb.c = c;
         ec__pool_run(pool, cells_t_slab, &jb, nb[2]);
-        if (c->cell_n) ec__pool_run(pool, cells_n_slab, &jb, nb[2] + 2);
     }
 }

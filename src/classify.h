@@ -27,8 +27,6 @@ typedef struct ec__class {
     size_t nh_off[EC_PYR_MAX_LEVELS];
     int32_t wpb;           /* 64-bit words a block of cell bits */
     uint64_t *cell_t;      /* cells: transparent (NULL if unused) */
-    uint64_t *cell_n;      /* padded blocks of cells: cell and its 26
-                              neighbours transparent */
     int32_t *cdiv[3];      /* per axis, cell c in [-1, nc]: [c+1] = block
                               floor(c/B) */
     int32_t *cmod[3];      /* [c+1] = c - B*floor(c/B) */
@@ -38,7 +36,6 @@ typedef struct ec__class {
     float margin;          /* widening of every scalar range (see classify.c) */
     int32_t *scratch_id;   /* per worker: (B+1)^3 run ids of one block's
                               voxels */
-    uint8_t *scratch_t;    /* per worker: (B+2)^3 cell bits around a block */
     uint8_t *scratch_line; /* per worker: one grid line for the erosion */
     size_t line_size;
 } ec__class;
@@ -48,23 +45,23 @@ static inline int ec__bit(const uint64_t *b, size_t i)
     return (int)((b[i >> 6] >> (i & 63)) & 1u);
 }
 
-/* Bit of cell c (each axis in [-1, nc]) in a block-major array over the
- * padded (pad = 1) or real (pad = 0) block grid with dims bd. */
+/* Bit of real cell (x, y, z) in a block-major array over the real block
+ * grid with dims bd. */
 static inline int ec__cellbit(const ec__class *cl, const uint64_t *bits,
-                              const int32_t bd[3], int pad, int32_t B,
+                              const int32_t bd[3], int32_t B,
                               int32_t x, int32_t y, int32_t z)
 {
-    size_t b = (size_t)(cl->cdiv[0][x + 1] + pad) + (size_t)bd[0] *
-               ((size_t)(cl->cdiv[1][y + 1] + pad) + (size_t)bd[1] *
-                (size_t)(cl->cdiv[2][z + 1] + pad));
+    size_t b = (size_t)cl->cdiv[0][x + 1] + (size_t)bd[0] *
+               ((size_t)cl->cdiv[1][y + 1] + (size_t)bd[1] *
+                (size_t)cl->cdiv[2][z + 1]);
     size_t bit = (size_t)cl->cmod[0][x + 1] + (size_t)B *
                  ((size_t)cl->cmod[1][y + 1] + (size_t)B *
                   (size_t)cl->cmod[2][z + 1]);
     return ec__bit(bits + b * (size_t)cl->wpb, bit);
 }
 
-/* classify.c. cells: 0 no cell bits, 1 transparency bits (cell_t) only,
- * 2 also the neighbourhood bits (cell_n). */
+/* classify.c. cells: 0 no cell bits, 1 the cell transparency bits
+ * (cell_t). */
 ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
                           int cells, int32_t n_workers, ec__class *c);
 void ec__class_free(const ec_ctx *ctx, ec__class *c);

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Corridors (docs/ALGORITHM.md): the DDA walks of a ray over the padded
- * cell grid and the padded leaf block grid, which give the corridor
- * lengths that the progressive method passes on to later levels.
+ * Corridors (docs/ALGORITHM.md): the DDA walk of a ray over the padded
+ * leaf block grid, which gives the corridor length that the progressive
+ * method passes on to later levels.
  */
 #include "render_internal.h"
 
@@ -49,52 +49,18 @@ static int grid_enter(const ec__ray *r, double dt, double size,
     return 1;
 }
 
-/* Walks the ray through the padded grid of cells ([-1, nc]) from t0 up to
- * cap; returns the t at which it first enters a cell without the N-bit,
- * or cap if none before cap (cells outside the padded grid count as
- * having it). */
-static double dda_cells(const ec__frame *fr, const ec__ray *r, double t0,
-                        double cap)
-{
-    const int32_t *dims = fr->nc;
-    double t = t0, tout = cap, inv[3], tmax[3];
-    int32_t q[3], stp[3];
-    int a;
-    if (!grid_enter(r, (double)fr->dt, 1.0, dims, &t, &tout, q, inv))
-        return cap;
-    /* next plane crossing per axis, recomputed from the plane index for
-     * the axis that steps (no accumulated error) */
-    for (a = 0; a < 3; a++) {
-        stp[a] = r->ud[a] > 0.0f ? 1 : (r->ud[a] < 0.0f ? -1 : 0);
-        tmax[a] = stp[a] == 0 ? 1e300
-                  : ((double)q[a] + (stp[a] > 0) - (double)r->ue[a]) * inv[a];
-    }
-    for (;;) {
-        int an;
-        double tn;
-        if (!ec__cellbit(fr->cls, fr->cls->cell_n, fr->cls->pb, 1, fr->leaf,
-                         q[0], q[1], q[2]))
-            return t;
-        an = tmax[0] <= tmax[1] ? (tmax[0] <= tmax[2] ? 0 : 2)
-                                : (tmax[1] <= tmax[2] ? 1 : 2);
-        tn = tmax[an];
-        if (tn >= tout) return cap;
-        if (tn > t) t = tn;
-        q[an] += stp[an];
-        if (q[an] < -1 || q[an] > dims[an]) return cap;
-        tmax[an] = ((double)q[an] + (stp[an] > 0) - (double)r->ue[an]) *
-                   inv[an];
-    }
-}
-
-/* The walk of dda_cells over cubes of edge B, the padded leaf grid with
- * flags blk_n (the NB-bits), taking whole cubes of the AND pyramid of blk_n at once: a
- * pyramid cube whose flag is 1 contains only leaf blocks whose flag is 1,
- * so the walk finds the same first leaf block with flag 0, and the t at
- * which the ray enters it comes from the same plane-crossing formula. On
- * leaving a pyramid cube, the leaf index along the other axes is recomputed
- * from the ray and clamped into the cube's range, which the ray cannot have
- * left on those axes before its exit. */
+/* A DDA over cubes of edge B, the padded leaf grid with flags blk_n (the
+ * NB-bits), from t0 up to cap: returns the t at which the ray first enters
+ * a leaf block whose flag is 0, or cap if none before cap (blocks outside
+ * the padded grid count as having the flag). Next plane crossings are
+ * computed from the plane index (no accumulated error). The walk takes
+ * whole cubes of the AND pyramid of blk_n at once: a pyramid cube whose
+ * flag is 1 contains only leaf blocks whose flag is 1, so the walk finds
+ * the same first leaf block with flag 0, and the t at which the ray enters
+ * it comes from the same plane-crossing formula. On leaving a pyramid
+ * cube, the leaf index along the other axes is recomputed from the ray and
+ * clamped into the cube's range, which the ray cannot have left on those
+ * axes before its exit. */
 static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
                          double cap)
 {
@@ -156,12 +122,8 @@ static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
     }
 }
 
-void ec__corridors(const ec__frame *fr, const ec__ray *r, double t0,
-                   double cap_b, double cap_v, double *dv, double *db)
+double ec__corridor(const ec__frame *fr, const ec__ray *r, double t0,
+                    double cap)
 {
-    double b = dda_blocks(fr, r, t0, cap_b);
-    double w = b;
-    if (b < cap_v) w = dda_cells(fr, r, b, cap_v);
-    *db = b;
-    *dv = w;
+    return dda_blocks(fr, r, t0, cap);
 }

@@ -124,15 +124,15 @@ typedef struct ec__frame {
     double eta;            /* slack for float rounding, in cells: corridors
                               keep the separation below 1 - eta cells (or
                               B(1 - eta)); docs/ALGORITHM.md */
-    double t_cap_v;        /* cell corridor DDA stops here */
-    double t_cap_b;        /* block corridor DDA stops here */
+    double t_cap;          /* the corridor DDA stops here */
     double t_far;          /* no in-domain point is farther from the eye */
     int32_t w, h;
     float *rgba, *z, *s;   /* outputs (NULL if not requested) */
     float *alpha;
     size_t rgba_rs, z_rs, s_rs, alpha_rs; /* their row strides, floats */
-    float *dv, *db;        /* per pixel: corridor lengths, or the paper's
-                              voxel-/block-wise depths */
+    float *dv, *db;        /* per pixel: db the corridor length
+                              (progressive) or the paper's block-wise
+                              depth, dv its voxel-wise depth (paper only) */
     float *dirs;           /* progressive: unit direction of each cast ray
                               that later levels read (3 floats a pixel) */
     int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
@@ -188,12 +188,11 @@ float ec__sample_t(const ec__frame *fr, int32_t k);
 void ec__march(const ec__frame *fr, const ec__ray *ray, int32_t k_start,
                unsigned flags, float *dst, ec__shadeq *q, ec__ray_out *o);
 void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q);
-/* Corridor lengths of a ray from t0 (docs/ALGORITHM.md): *db where it
- * first enters a leaf block whose 3x3x3 block neighbourhood is not all
- * transparent (or cap_b), *dv where it first enters a cell whose 3x3x3
- * cell neighbourhood is not (or cap_v), searched from *db; *dv >= *db. */
-void ec__corridors(const ec__frame *fr, const ec__ray *ray, double t0,
-                   double cap_b, double cap_v, double *dv, double *db);
+/* Corridor length of a ray from t0 (docs/ALGORITHM.md): the t at which
+ * it first enters a leaf block whose 3x3x3 block neighbourhood is not all
+ * transparent, or cap. */
+double ec__corridor(const ec__frame *fr, const ec__ray *ray, double t0,
+                    double cap);
 /* Smallest k with t_k >= t (t >= 0). */
 int32_t ec__first_k_at_or_after(const ec__frame *fr, double t);
 

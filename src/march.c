@@ -599,7 +599,7 @@ int32_t ec__opaque_cells_scalar(const ec__frame *fr, const ec__ray *r,
         int32_t x = ec__cell(coord(r, 0, t), fr->n[0]);
         int32_t y = ec__cell(coord(r, 1, t), fr->n[1]);
         int32_t z = ec__cell(coord(r, 2, t), fr->n[2]);
-        if (!ec__cellbit(cl, cl->cell_t, nb, 0, fr->leaf, x, y, z))
+        if (!ec__cellbit(cl, cl->cell_t, nb, fr->leaf, x, y, z))
             return i;
     }
     return n;

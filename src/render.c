@@ -163,7 +163,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     ec_render *r;
     size_t npix, n;
     ec_status st;
-    int need_aux, need_cells, need_dist;
+    int need_prog, need_paper, need_aux, need_cells, need_dist;
     const uint32_t all_methods = EC_METHODS_ALL;
     budget b;
     ec_ctx tc;             /* ctx whose allocations count against b */
@@ -219,12 +219,12 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     r->methods = d.methods;
     r->n_threads = d.n_threads < 1 ? 1 : d.n_threads;
     npix = (size_t)r->w * (size_t)r->h;
-    need_aux = (d.methods & (EC_METHOD_BIT(EC_PROGRESSIVE) |
-                             EC_METHOD_BIT(EC_PROGRESSIVE_PAPER))) != 0;
+    need_prog = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) != 0;
+    need_paper = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE_PAPER)) != 0;
+    need_aux = need_prog || need_paper;
     need_dist = (d.methods & EC_METHOD_BIT(EC_DISTANCE)) != 0;
-    /* progressive: cell and neighbourhood bits; distance: cell bits */
-    need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) ? 2
-                 : need_dist ? 1 : 0;
+    /* progressive and distance: cell transparency bits */
+    need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) || need_dist;
     /* every buffer counts against the budget; each one is checked before
      * it is allocated, so a renderer over the limit fails at the first
      * allocation that would pass it */
@@ -235,11 +235,9 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->s = (float *)ec__calloc(&tc, npix, 4);
     if ((d.outputs & EC_OUT_ALPHA) && !b.over)
         r->a = (float *)ec__calloc(&tc, npix, 4);
-    if (need_aux && !b.over) {
-        r->dv = (float *)ec__calloc(&tc, npix, 4);
-        r->db = (float *)ec__calloc(&tc, npix, 4);
-    }
-    if (need_cells == 2 && !b.over)
+    if (need_paper && !b.over) r->dv = (float *)ec__calloc(&tc, npix, 4);
+    if (need_aux && !b.over) r->db = (float *)ec__calloc(&tc, npix, 4);
+    if (need_prog && !b.over)
         r->dirs = (float *)ec__calloc(&tc, npix, 3 * sizeof(float));
     if ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !b.over)
         r->kfirst = (int32_t *)ec__calloc(&tc, npix, 4);
@@ -250,7 +248,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
         ((d.outputs & EC_OUT_ALPHA) && !r->a) ||
-        (need_aux && (!r->dv || !r->db)) || (need_cells == 2 && !r->dirs) ||
+        (need_paper && !r->dv) || (need_aux && !r->db) ||
+        (need_prog && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
     if (ec__class_alloc(&tc, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
@@ -619,32 +618,26 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         double L = 0.0;
         if (!job->first && fr->corridors) {
             int32_t nx[4], ny[4], n = neighbours(fr, x, y, job->s, nx, ny), q;
-            const double kv = 1.0 - fr->eta, kb = kv * fr->leaf;
+            const double kb = (1.0 - fr->eta) * fr->leaf;
             for (q = 0; q < n; q++) {
                 size_t j = (size_t)ny[q] * fr->w + nx[q];
-                /* a relative rounding of 2^-52 in the lengths is far
+                /* a relative rounding of 2^-52 in the length is far
                  * inside the slack eta (ALGORITHM.md) */
-                double iru = 1.0 / sep_rate(fr, ray.d, fr->dirs + 3 * j);
-                double lv = kv * iru, lb = kb * iru;
-                if ((double)fr->dv[j] < lv) lv = fr->dv[j];
+                double lb = kb * (1.0 / sep_rate(fr, ray.d, fr->dirs + 3 * j));
                 if ((double)fr->db[j] < lb) lb = fr->db[j];
-                if (lv > L) L = lv;
                 if (lb > L) L = lb;
             }
         }
         if (!fr->last_level && fr->corridors) {
-            /* this ray's corridors, for the next levels; they also certify
-             * its own samples before dv (Lemma 2 with the ray as its own
+            /* this ray's corridor, for the next levels; it also certifies
+             * its own samples before db (Lemma 2 with the ray as its own
              * neighbour: rho = 0) */
-            double dv, db;
-            ec__corridors(fr, &ray, 0.0, fr->t_cap_b, fr->t_cap_v, &dv, &db);
+            double db = ec__corridor(fr, &ray, 0.0, fr->t_cap);
             ec_memcpy(fr->dirs + 3 * i, ray.d, sizeof ray.d);
             /* stored as float rounded down, so never longer than proven */
-            fr->dv[i] = (float)dv > dv ? nextafterf((float)dv, 0.0f)
-                                       : (float)dv;
             fr->db[i] = (float)db > db ? nextafterf((float)db, 0.0f)
                                        : (float)db;
-            if (dv > L) L = dv;
+            if (db > L) L = db;
         }
         if (L > 0.0) k0 = ec__first_k_at_or_after(fr, L);
         ec__march(fr, &ray, k0,
@@ -947,9 +940,9 @@ static void derive_corridor_slack(ec_render *r)
     fr->corridors = fr->eta <= 0.25;
 }
 
-/* DDA caps: no neighbour can use a corridor beyond (1 - eta) * sqrt(3)
- * * s_max / sin(alpha); the smallest angle between adjacent pixels is
- * at the image corner, halved for safety */
+/* DDA cap: no neighbour can use a corridor beyond
+ * (1 - eta) * B * sqrt(3) * s_max / sin(alpha); the smallest angle between
+ * adjacent pixels is at the image corner, halved for safety */
 static void derive_dda_caps(ec_render *r, double tfar)
 {
     ec__frame *fr = &r->fr;
@@ -970,10 +963,8 @@ static void derive_dda_caps(ec_render *r, double tfar)
         if (q < smin) smin = q;
     }
     smin = 0.5 * smin + 1e-6;
-    fr->t_cap_v = (1.0 - fr->eta) * 1.7320508075688772 * smax / smin;
-    if (fr->t_cap_v > tfar) fr->t_cap_v = tfar;
-    fr->t_cap_b = fr->t_cap_v * fr->leaf;
-    if (fr->t_cap_b > tfar) fr->t_cap_b = tfar;
+    fr->t_cap = (1.0 - fr->eta) * 1.7320508075688772 * smax / smin * fr->leaf;
+    if (fr->t_cap > tfar) fr->t_cap = tfar;
 }
 
 /* Sets up r->fr for a frame: the camera, then the settings are checked

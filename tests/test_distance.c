@@ -65,7 +65,6 @@ static size_t check_scene(ec_ctx *ctx, const scene *sc, size_t *nsat, size_t *n2
     assert_int_equal(ec_tf_create_from_nodes(ctx, nodes, 3, 256, 1.0f, &tf), EC_OK);
     assert_int_equal(ec__pool_create(ctx, sc->threads, &pool), EC_OK);
     assert_int_equal(ec__class_alloc(ctx, pyr, 1, sc->threads, &cls), EC_OK);
-    assert_null(cls.cell_n);
     cls.nzc = ec__calloc(ctx, (size_t)tf->m + 2, sizeof(int32_t));
     cls.zrun = ec__calloc(ctx, (size_t)tf->m, sizeof(int32_t));
     table = malloc((size_t)tf->m * 4 * sizeof(float));
@@ -90,7 +89,7 @@ static size_t check_scene(ec_ctx *ctx, const scene *sc, size_t *nsat, size_t *n2
     for (z = 0; z < nc[2]; z++)
         for (y = 0; y < nc[1]; y++)
             for (x = 0; x < nc[0]; x++)
-                if (!ec__cellbit(&cls, cls.cell_t, pyr->nb[0], 0, pyr->leaf, x, y, z)) {
+                if (!ec__cellbit(&cls, cls.cell_t, pyr->nb[0], pyr->leaf, x, y, z)) {
                     opq[3 * nq] = x;
                     opq[3 * nq + 1] = y;
                     opq[3 * nq + 2] = z;
