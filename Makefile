@@ -229,7 +229,10 @@ $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
 	    $(LDFLAGS) -lcmocka $(IO_LIBS) $(CORE_LIBS)
 
-check: features $(TESTS) $(TOOLS) $(SHARED)
+# The shared library is only for the ctypes and Python steps: builds that
+# skip them (the sanitizer and portable builds) do not compile it.
+CHECK_SHARED := $(if $(filter 1,$(SKIP_CTYPES)),,$(SHARED))
+check: features $(TESTS) $(TOOLS) $(CHECK_SHARED)
 ifneq ($(HAVE_CMOCKA),1)
 	@echo "cmocka not found: apt-get install libcmocka-dev (or: make deps)"; exit 1
 endif
