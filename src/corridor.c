@@ -49,8 +49,8 @@ static int grid_enter(const ec__ray *r, double dt, double size,
     return 1;
 }
 
-/* A DDA over cubes of edge B, the padded leaf grid with flags blk_n (the
- * NB-bits), from t0 up to cap: returns the t at which the ray first enters
+/* The corridor: a DDA over cubes of edge B, the padded leaf grid with
+ * flags blk_n (the NB-bits), from t0 up to cap; returns the t at which the ray first enters
  * a leaf block whose flag is 0, or cap if none before cap (blocks outside
  * the padded grid count as having the flag). Next plane crossings are
  * computed from the plane index (no accumulated error). The walk takes
@@ -61,8 +61,8 @@ static int grid_enter(const ec__ray *r, double dt, double size,
  * cube, the leaf index along the other axes is recomputed from the ray and
  * clamped into the cube's range, which the ray cannot have left on those
  * axes before its exit. */
-static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
-                         double cap)
+double ec__corridor(const ec__frame *fr, const ec__ray *r, double t0,
+                    double cap)
 {
     const ec__class *cl = fr->cls;
     const double size = (double)fr->leaf;
@@ -120,10 +120,4 @@ static double dda_blocks(const ec__frame *fr, const ec__ray *r, double t0,
             }
         p[an] = np;
     }
-}
-
-double ec__corridor(const ec__frame *fr, const ec__ray *r, double t0,
-                    double cap)
-{
-    return dda_blocks(fr, r, t0, cap);
 }
