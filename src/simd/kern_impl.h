@@ -696,6 +696,7 @@ EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
         VI in1 = VI_CMPEQ(word, VI_SET1((int32_t)wo[W - 1]));
         if (VF_MASK(VF_FROMBITS(VI_OR(in0, in1))) == (1 << W) - 1) {
             const uint64_t a0 = bits[wo[0]], a1 = bits[wo[W - 1]];
+            if ((a0 & a1) == ~(uint64_t)0) return 0;
             VI lo = VI_BLEND(VI_SET1((int32_t)(uint32_t)a1),
                              VI_SET1((int32_t)(uint32_t)a0), in0);
             VI hi = VI_BLEND(VI_SET1((int32_t)(uint32_t)(a1 >> 32)),
