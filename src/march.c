@@ -815,32 +815,70 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
     q->n_slots = 0;
 }
 
-/* Queues sample k (value val, weight w) of ray r for shading. */
-static inline void enqueue(const ec__frame *fr, ec__shadeq *q,
-                           const ec__ray *r, float *dst, int32_t k, float val,
-                           float w)
+/* Gives ray r (pixel dst) the queue's next slot, unless the last slot is
+ * already its own; returns that slot. */
+static inline int32_t queue_ray(ec__shadeq *q, const ec__ray *r, float *dst)
 {
-    int32_t j = q->n;
+    int32_t s;
     /* a ray is known by its pixel (the ray struct's address is reused) */
-    if (q->n_slots == 0 || q->last != (const void *)dst) {
-        int32_t s = q->n_slots++;
-        q->ue[0][s] = r->ue[0];
-        q->ue[1][s] = r->ue[1];
-        q->ue[2][s] = r->ue[2];
-        q->ud[0][s] = r->ud[0];
-        q->ud[1][s] = r->ud[1];
-        q->ud[2][s] = r->ud[2];
-        q->d[0][s] = r->d[0];
-        q->d[1][s] = r->d[1];
-        q->d[2][s] = r->d[2];
-        q->last = dst;
+    if (q->n_slots > 0 && q->last == (const void *)dst) return q->n_slots - 1;
+    s = q->n_slots++;
+    q->ue[0][s] = r->ue[0];
+    q->ue[1][s] = r->ue[1];
+    q->ue[2][s] = r->ue[2];
+    q->ud[0][s] = r->ud[0];
+    q->ud[1][s] = r->ud[1];
+    q->ud[2][s] = r->ud[2];
+    q->d[0][s] = r->d[0];
+    q->d[1][s] = r->d[1];
+    q->d[2][s] = r->d[2];
+    q->last = dst;
+    return s;
+}
+
+/* Composites the non-empty samples of a batch at k (bit i of mask:
+ * sample k + i, opacity alpha[i], value val[i]) onto opacity *acc_a, in
+ * order, up to the one that reaches a_stop, and queues them for shading
+ * when colour is set (the same operations as ec__composite). Returns the
+ * lane of the sample the ray stops at, or -1 if it goes on. */
+static inline int32_t composite_batch(const ec__frame *fr, ec__shadeq *q,
+                                      const ec__ray *r, float *dst,
+                                      int32_t k, uint32_t mask,
+                                      const float *val, const float *alpha,
+                                      float *acc_a, int colour)
+{
+    const float a_stop = fr->a_stop;
+    float a = *acc_a;
+    int32_t n = q->n, s = 0, stop = -1;
+    if (colour) s = queue_ray(q, r, dst);
+    for (; mask; mask &= mask - 1u) {
+        int32_t l = ec__lowest_bit(mask);
+        float w = (1.0f - a) * alpha[l];
+        a += w;
+        if (colour) {
+            q->k[n] = k + l;
+            q->val[n] = val[l];
+            q->w[n] = w;
+            q->dst[n] = dst;
+            q->slot[n] = s;
+            n++;
+        }
+        if (a >= a_stop) {
+            stop = l;
+            break;
+        }
+        if (n == EC__BATCH) {
+            q->n = n;
+            ec__shadeq_flush(fr, q);
+            n = 0;
+            /* the ray takes a slot again if it queues more */
+            if (mask & (mask - 1u)) s = queue_ray(q, r, dst);
+        }
     }
-    q->k[j] = k;
-    q->val[j] = val;
-    q->w[j] = w;
-    q->dst[j] = dst;
-    q->slot[j] = q->n_slots - 1;
-    if (++q->n == EC__BATCH) ec__shadeq_flush(fr, q);
+    q->n = n;
+    if (n == EC__BATCH) ec__shadeq_flush(fr, q);
+    *acc_a = a;
+    return stop;
 }
 
 /* The march: at each batch head the classification decides whether to
@@ -857,7 +895,6 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     const int32_t *nb = p->nb[0];
     const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
     const unsigned skip = flags & EC__M_BLOCKS;
-    const float a_stop = fr->a_stop;
     int32_t k = k_start > r->k_in ? k_start : r->k_in;
     const int32_t k_out = r->k_out;
     float acc_a = 0.0f;    /* opacity; the colour accumulates in dst */
@@ -876,7 +913,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     o->k_stop = k_out;
     while (k < k_out) {
         float val[EC__BATCH_MAX], alpha[EC__BATCH_MAX];
-        int32_t lane[EC__BATCH_MAX], n, m, j, len;
+        int32_t n, len, stop;
         uint32_t mask;
         /* a batch after one with non-empty samples lies at or just past
          * a surface: evaluating it is exact and cheaper than looking up
@@ -938,36 +975,31 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             k += n;
             continue;
         }
-        for (m = 0; mask; mask &= mask - 1u) lane[m++] = ec__lowest_bit(mask);
         if (o->k_first < 0) {
-            o->k_first = k + lane[0];
+            o->k_first = k + ec__lowest_bit(mask);
             o->z = ec__sample_t(fr, o->k_first);
             if (flags & EC__M_FIRST) {
-                samples += (uint32_t)lane[0] + 1u;
+                samples += (uint32_t)(o->k_first - k) + 1u;
                 o->k_stop = o->k_first + 1;
                 break;
             }
         }
         if (fr->precision == EC_PRECISION_DOUBLE) {
+            int32_t lane[EC__BATCH_MAX], m, j;
+            for (m = 0; mask; mask &= mask - 1u)
+                lane[m++] = ec__lowest_bit(mask);
             j = composite_double(fr, r, k, m, lane, val, flags, accd);
+            stop = j < m ? lane[j] : -1;
         } else {
-            /* opacity alone decides where the ray stops (the same
-             * operations as ec__composite); the samples up to there are
-             * queued for shading, and the queue is shaded in full
-             * batches, its colours added in sample order */
-            float a = acc_a;
-            for (j = 0; j < m; j++) {
-                float wj = (1.0f - a) * alpha[lane[j]];
-                a += wj;
-                if (colour)
-                    enqueue(fr, q, r, dst, k + lane[j], val[lane[j]], wj);
-                if (a >= a_stop) break;
-            }
-            acc_a = a;
+            /* opacity alone decides where the ray stops; the samples up
+             * to there are queued for shading, and the queue is shaded in
+             * full batches, its colours added in sample order */
+            stop = composite_batch(fr, q, r, dst, k, mask, val, alpha,
+                                   &acc_a, colour);
         }
-        if (j < m) {
-            samples += (uint32_t)lane[j] + 1u;
-            o->k_stop = k + lane[j] + 1;
+        if (stop >= 0) {
+            samples += (uint32_t)stop + 1u;
+            o->k_stop = k + stop + 1;
             break;
         }
         samples += (uint32_t)n;
