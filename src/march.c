@@ -849,8 +849,7 @@ static inline int32_t composite_batch(const ec__frame *fr, ec__shadeq *q,
 {
     const float a_stop = fr->a_stop;
     float a = *acc_a;
-    int32_t n = q->n, s = 0, stop = -1;
-    if (colour) s = queue_ray(q, r, dst);
+    int32_t n = q->n, s = colour ? queue_ray(q, r, dst) : 0, stop = -1;
     for (; mask; mask &= mask - 1u) {
         int32_t l = ec__lowest_bit(mask);
         float w = (1.0f - a) * alpha[l];
@@ -861,22 +860,21 @@ static inline int32_t composite_batch(const ec__frame *fr, ec__shadeq *q,
             q->w[n] = w;
             q->dst[n] = dst;
             q->slot[n] = s;
-            n++;
+            if (++n == EC__BATCH) {
+                q->n = n;
+                ec__shadeq_flush(fr, q);
+                n = 0;
+                /* the ray takes a slot again if it queues more */
+                if (a < a_stop && (mask & (mask - 1u)))
+                    s = queue_ray(q, r, dst);
+            }
         }
         if (a >= a_stop) {
             stop = l;
             break;
         }
-        if (n == EC__BATCH) {
-            q->n = n;
-            ec__shadeq_flush(fr, q);
-            n = 0;
-            /* the ray takes a slot again if it queues more */
-            if (mask & (mask - 1u)) s = queue_ray(q, r, dst);
-        }
     }
     q->n = n;
-    if (n == EC__BATCH) ec__shadeq_flush(fr, q);
     *acc_a = a;
     return stop;
 }
