@@ -134,11 +134,12 @@ def main():
                     f", {fnum(get[l, n]['samples_per_px'], 2)}" for n in nss]
                  for l in leaves]))
         if len({r["samples_per_px"] for r in rs}) == 1:
-            w("Samples per pixel are the same in every configuration: the "
-              "cell walk after each ray's start always reaches the first "
-              "cell that is not transparent, whatever Ns and the leaf size "
-              "(docs/ALGORITHM.md), so the times differ only by the cost of "
-              "the corridors, block jumps and walks, not by samples.\n")
+            w("Samples per pixel are the same in every configuration: "
+              "from each ray's start the cell test passes every sample in a "
+              "transparent cell and evaluates from the first that is not, "
+              "whatever Ns and the leaf size (docs/ALGORITHM.md section 4), "
+              "so the times differ only by the cost of the corridors, the "
+              "block jumps and the cell tests, not by samples.\n")
         best = min(rs, key=lambda r: float(r["total_med"]))
         w(f"Fastest here: leaf {best['leaf']}, Ns {best['ns']} "
           f"({fnum(best['total_med'])} ms). Pixels differing from brute "

@@ -691,7 +691,8 @@ EC_INLINE uint32_t kcells_opaque(const ec__frame *fr, const ec__ray *r,
     {
         /* the usual case: every lane's bit is in the word of the first
          * or of the last lane; both are read once and the bits are taken
-         * with per-lane shifts */
+         * with per-lane shifts, or not at all when both words are all
+         * transparent */
         VI in0 = VI_CMPEQ(word, VI_SET1((int32_t)wo[0]));
         VI in1 = VI_CMPEQ(word, VI_SET1((int32_t)wo[W - 1]));
         if (VF_MASK(VF_FROMBITS(VI_OR(in0, in1))) == (1 << W) - 1) {
