@@ -5,13 +5,16 @@
 # generates the bronchus and colon phantoms into ./phantoms (once), then
 # flies through the bronchus with the progressive method, 40 frames of
 # 256x256 at 90 degrees, every frame also rendered by brute force on the
-# same renderer, then by brute force with the field gradient, and prints the
-# renderer's summary and one line of medians: the default against brute
-# force with field (the reference gradient: another image) and against
-# brute force in the same gradient mode (bitwise compared). Writes
+# same renderer; then once more, every frame beside brute force with the
+# field gradient; and prints the renderer's summary and one line of
+# medians: the default against brute force in the same gradient mode
+# (bitwise compared) and against brute force with field (the reference
+# gradient: another image), each ratio from renders made side by side.
+# Writes
 #   out/bronchus/frame_NNNN.png          the fly-through
 #   out/bronchus/levels/frame_NNNN_LK.png each progressive level K
 #   out/bronchus/stats.json              per-frame and per-level statistics
+#   out/bronchus/stats_brute_field.json  those of the run beside field
 #   out/bronchus/still.exr               one frame as float R,G,B,A,Z,S
 #   out/bronchus/still_depth.png         its depth image
 #   out/colon/still.png                  one frame of the colon phantom
@@ -117,10 +120,13 @@ cam=$(camera_args phantoms/colon.path $((nc / 2))) ||
 
 # Brute force with the reference gradient (field) on the same frames: the
 # baseline a user compares the default against; another image whenever the
-# default gradient is not field, so only its time is compared.
+# default gradient is not field, so only its time is compared. It is
+# rendered frame by frame beside the default again (--compare), so that the
+# ratio is of renders made side by side, not of runs made a minute apart.
 "$R" --volume phantoms/bronchus.nrrd --tf phantoms/bronchus.tf \
     --path phantoms/bronchus.path --frames "$frames" --size 256x256 --fov 90 \
-    --method brute --gradient field --stats out/bronchus/stats_brute_field.json \
+    --method progressive --ns 4 --compare brute --compare-gradient field \
+    --stats out/bronchus/stats_brute_field.json \
     --quiet || die "brute force with gradient field failed"
 
 # totals KEY FILE: a number from the "totals" line of a stats JSON
@@ -132,15 +138,18 @@ grad=$(awk -F'"' '/^  "gradient":/ { print $4; exit }' out/bronchus/stats.json)
 p_ms=$(totals median_ms out/bronchus/stats.json)
 b_ms=$(totals compare_median_ms out/bronchus/stats.json)
 same=$(totals identical_frames out/bronchus/stats.json)
-f_ms=$(totals median_ms out/bronchus/stats_brute_field.json)
-[ -n "$p_ms" ] && [ -n "$b_ms" ] && [ -n "$f_ms" ] && [ -n "$same" ] ||
+f_ms=$(totals compare_median_ms out/bronchus/stats_brute_field.json)
+pf_ms=$(totals median_ms out/bronchus/stats_brute_field.json)
+[ -n "$p_ms" ] && [ -n "$b_ms" ] && [ -n "$f_ms" ] && [ -n "$pf_ms" ] &&
+    [ -n "$same" ] ||
     die "cannot read the medians from the stats"
 if [ "$same" = "$frames" ]; then img="same image, bit for bit"
 else img="images differ in $((frames - same)) of $frames frames"; fi
 echo "demo: images in out/bronchus (frame_NNNN.png, levels/, still.*) and out/colon"
 echo "$summary"
-awk -v p="$p_ms" -v b="$b_ms" -v f="$f_ms" -v g="$grad" -v img="$img" -v n="$frames" 'BEGIN {
+awk -v p="$p_ms" -v b="$b_ms" -v f="$f_ms" -v pf="$pf_ms" -v g="$grad" -v img="$img" -v n="$frames" 'BEGIN {
     printf "demo: %d frames 256x256, median ms/frame: progressive (gradient %s) %.1f; ", n, g, p
-    printf "against brute force with gradient field %.1f: %.2fx faster (another gradient, ", f, f / p
-    printf "another image); against brute force with gradient %s %.1f: %.2fx faster (%s)\n", g, b, b / p, img }'
+    printf "against brute force with gradient %s %.1f: %.2fx faster (%s); ", g, b, b / p, img
+    printf "against brute force with gradient field %.1f, beside progressive at %.1f: ", f, pf
+    printf "%.2fx faster (another gradient, another image)\n", f / pf }'
 
