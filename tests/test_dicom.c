@@ -263,11 +263,15 @@ static void test_render_equals_slab(void **state)
 {
     ec_io_volume v;
     ec_volume_desc a, b;
-    float *ra = malloc(64 * 64 * 16), *rb = malloc(64 * 64 * 16);
-    float *za = malloc(64 * 64 * 4), *zb = malloc(64 * 64 * 4);
+    float *ra, *rb, *za, *zb;
     int i, hit = 0;
     (void)state;
+    /* before any allocation: a skipped test returns here */
     if (skip_all) skip();
+    ra = malloc(64 * 64 * 16);
+    rb = malloc(64 * 64 * 16);
+    za = malloc(64 * 64 * 4);
+    zb = malloc(64 * 64 * 4);
     assert_non_null(ra);
     assert_non_null(rb);
     assert_non_null(za);
