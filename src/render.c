@@ -659,15 +659,21 @@ static void row_job(void *arg, int32_t worker, int32_t item)
     ec_render *r = job->r;
     int32_t s = job->s, y = item * s, x;
     int skip_even = !job->first && (y % (2 * s)) == 0;
-    ec__wstats *ws = &r->ws[worker];
+    ec__wstats *ws = &r->ws[worker], row;
     ec__shadeq q;
     q.n = q.n_slots = 0;
     q.last = NULL;
+    /* the row's counts are kept on the stack and added once: the workers'
+     * counters then take one write a row, not three a ray */
+    row.rays = row.samples = row.skipped = 0;
     for (x = 0; x < r->w; x += s) {
         if (skip_even && (x % (2 * s)) == 0) continue;
-        cast_pixel(job, x, y, &q, ws);
+        cast_pixel(job, x, y, &q, &row);
     }
     ec__shadeq_flush(&r->fr, &q);
+    ws->rays += row.rays;
+    ws->samples += row.samples;
+    ws->skipped += row.skipped;
 }
 
 static void run_level(ec_render *r, level_job *job)
