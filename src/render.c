@@ -621,9 +621,12 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
             const double kb = (1.0 - fr->eta) * fr->leaf;
             for (q = 0; q < n; q++) {
                 size_t j = (size_t)ny[q] * fr->w + nx[q];
+                double lb;
+                /* min(.., db[j]) cannot exceed L: no need for the rate */
+                if ((double)fr->db[j] <= L) continue;
                 /* a relative rounding of 2^-52 in the length is far
                  * inside the slack eta (ALGORITHM.md) */
-                double lb = kb * (1.0 / sep_rate(fr, ray.d, fr->dirs + 3 * j));
+                lb = kb * (1.0 / sep_rate(fr, ray.d, fr->dirs + 3 * j));
                 if ((double)fr->db[j] < lb) lb = fr->db[j];
                 if (lb > L) L = lb;
             }
