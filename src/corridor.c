@@ -49,18 +49,19 @@ static int grid_enter(const ec__ray *r, double dt, double size,
     return 1;
 }
 
-/* The corridor: a DDA over cubes of edge B, the padded leaf grid with
- * flags blk_n (the NB-bits), from t0 up to cap; returns the t at which the ray first enters
- * a leaf block whose flag is 0, or cap if none before cap (blocks outside
- * the padded grid count as having the flag). Next plane crossings are
- * computed from the plane index (no accumulated error). The walk takes
- * whole cubes of the AND pyramid of blk_n at once: a pyramid cube whose
- * flag is 1 contains only leaf blocks whose flag is 1, so the walk finds
- * the same first leaf block with flag 0, and the t at which the ray enters
- * it comes from the same plane-crossing formula. On leaving a pyramid
- * cube, the leaf index along the other axes is recomputed from the ray and
- * clamped into the cube's range, which the ray cannot have left on those
- * axes before its exit. */
+/* The corridor: a DDA over cubes of edge B, the padded leaf grid with flags
+ * blk_n (the NB-bits), from t0 up to cap; returns the t at which the ray
+ * first enters a leaf block whose flag is 0, or cap if none before cap
+ * (blocks outside the padded grid count as having the flag). Next plane
+ * crossings are computed from the plane index (no accumulated error). The
+ * walk takes whole cubes of the AND pyramid of blk_n at once: a pyramid
+ * cube whose flag is 1 contains only leaf blocks whose flag is 1, so the
+ * walk finds the same first leaf block with flag 0, and the t at which the
+ * ray enters it comes from the same plane-crossing formula. On leaving a
+ * pyramid cube, the leaf index along the other axes is recomputed from the
+ * ray and clamped into the cube's range, which the ray cannot have left on
+ * those axes before its exit.
+ */
 double ec__corridor(const ec__frame *fr, const ec__ray *r, double t0,
                     double cap)
 {
