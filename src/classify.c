@@ -282,6 +282,83 @@ static void cells_t_slab(void *arg, int32_t worker, int32_t bk)
         }
 }
 
+/* 1 if every real cell of the box [lo, hi] (per axis, clipped to the
+ * cells) is transparent. */
+static int box_clear(const ec_pyramid *pyr, const ec__class *c,
+                     const int32_t lo_[3], const int32_t hi_[3])
+{
+    int32_t lo[3], hi[3], x, y, z;
+    int a;
+    for (a = 0; a < 3; a++) {
+        lo[a] = lo_[a] < 0 ? 0 : lo_[a];
+        hi[a] = hi_[a] > pyr->nc[a] - 1 ? pyr->nc[a] - 1 : hi_[a];
+        if (lo[a] > hi[a]) return 1;
+    }
+    for (z = lo[2]; z <= hi[2]; z++)
+        for (y = lo[1]; y <= hi[1]; y++)
+            for (x = lo[0]; x <= hi[0]; x++)
+                if (!ec__cellbit(c, c->cell_t, pyr->nb[0], pyr->leaf, x, y,
+                                 z))
+                    return 0;
+    return 1;
+}
+
+/* The corridor flags of the padded leaf blocks of slab k (padded index
+ * k + 1; pool job: slabs write disjoint flags). A block's flag is 1 when
+ * the block is transparent (if real) and so is every real cell within
+ * one cell of it on every axis: its cells and the shell of the neighbour
+ * blocks' cells around them. blk_n holds the 3x3x3 erosion of the block
+ * flags on entry, which implies that and is kept; otherwise each
+ * neighbour block that is not transparent has the part of it in the
+ * shell (a face layer, an edge row or a corner cell) tested cell by
+ * cell. */
+static void shell_slab(void *arg, int32_t worker, int32_t pk)
+{
+    const cls_job *jb = (const cls_job *)arg;
+    const ec_pyramid *pyr = jb->pyr;
+    ec__class *c = jb->c;
+    const int32_t *nb = pyr->nb[0], B = pyr->leaf, k = pk - 1;
+    int32_t i, j;
+    (void)worker;
+    for (j = -1; j <= nb[1]; j++)
+        for (i = -1; i <= nb[0]; i++) {
+            uint8_t *f = &c->blk_n[(size_t)(i + 1) + (size_t)c->pb[0] *
+                                   ((size_t)(j + 1) + (size_t)c->pb[1] * pk)];
+            const int32_t p[3] = {i, j, k};
+            int32_t d[3], v = 1;
+            if (*f) continue;
+            if (i >= 0 && j >= 0 && k >= 0 && i < nb[0] && j < nb[1] &&
+                k < nb[2] &&
+                !c->blk_t[(size_t)i + (size_t)nb[0] *
+                          ((size_t)j + (size_t)nb[1] * k)])
+                continue;
+            for (d[2] = -1; v && d[2] <= 1; d[2]++)
+                for (d[1] = -1; v && d[1] <= 1; d[1]++)
+                    for (d[0] = -1; v && d[0] <= 1; d[0]++) {
+                        int32_t q[3], lo[3], hi[3];
+                        int a, out = 0;
+                        if (!d[0] && !d[1] && !d[2]) continue;
+                        for (a = 0; a < 3; a++) {
+                            q[a] = p[a] + d[a];
+                            if (q[a] < 0 || q[a] >= nb[a]) out = 1;
+                            /* the neighbour's cells within one cell of
+                             * block p */
+                            lo[a] = d[a] > 0 ? q[a] * B
+                                    : (d[a] < 0 ? q[a] * B + B - 1 : q[a] * B);
+                            hi[a] = d[a] < 0 ? q[a] * B + B - 1
+                                    : (d[a] > 0 ? q[a] * B : q[a] * B + B - 1);
+                        }
+                        /* blocks outside the grid have no cells */
+                        if (out || c->blk_t[(size_t)q[0] + (size_t)nb[0] *
+                                            ((size_t)q[1] + (size_t)nb[1] *
+                                             (size_t)q[2])])
+                            continue;
+                        v = box_clear(pyr, c, lo, hi);
+                    }
+            *f = (uint8_t)v;
+        }
+}
+
 void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
                   ec__pool *pool)
 {
@@ -323,12 +400,16 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
                     (uint8_t)v;
             }
     erode3(c->blk_n, c->pb, c->scratch_line);
-    nh_build(c);
     if (c->cell_t) {
         cls_job jb;
         jb.pyr = pyr;
         jb.tf = tf;
         jb.c = c;
         ec__pool_run(pool, cells_t_slab, &jb, nb[2]);
+        /* with cell bits, the corridor flags need a shell of one cell
+         * around a block instead of its 26 neighbour blocks */
+        ec__pool_run(pool, shell_slab, &jb, c->pb[2]);
     }
+    c->shell = c->cell_t ? 1 : pyr->leaf;
+    nh_build(c);
 }

@@ -15,8 +15,11 @@
  * sample's cell bit sits next to its block's other cells. */
 typedef struct ec__class {
     uint8_t *blk_t;        /* per block of every pyramid level: transparent */
-    uint8_t *blk_n;        /* padded leaf grid: block and its 26 neighbours
-                              transparent */
+    uint8_t *blk_n;        /* padded leaf grid, the corridor flags: the
+                              block (if real) and every real cell within
+                              `shell` cells of it transparent */
+    int32_t shell;         /* 1 with cell bits, else the leaf size (the
+                              26 neighbour blocks) */
     int32_t pb[3];         /* padded leaf grid dims: nb + 2 */
     uint8_t *blk_nh;       /* AND pyramid of blk_n: level l >= 1 holds, per
                               cube of 2^l x 2^l x 2^l padded leaf blocks

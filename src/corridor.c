@@ -49,8 +49,8 @@ static int grid_enter(const ec__ray *r, double dt, double size,
     return 1;
 }
 
-/* The corridor: a DDA over cubes of edge B, the padded leaf grid with flags
- * blk_n (the NB-bits), from t0 up to cap; returns the t at which the ray
+/* The corridor: a DDA over cubes of edge B, the padded leaf grid with the
+ * corridor flags blk_n, from t0 up to cap; returns the t at which the ray
  * first enters a leaf block whose flag is 0, or cap if none before cap
  * (blocks outside the padded grid count as having the flag). Next plane
  * crossings are computed from the plane index (no accumulated error). The

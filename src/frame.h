@@ -116,14 +116,16 @@ typedef struct ec__frame {
                               non-empty sample) */
     double tf_scale_d;     /* (M-1)/(hi-lo) in double (double precision) */
     float s_min;
-    double inv_s[3];       /* 1 / spacing, for the corridor separation rate */
     int32_t method;
     int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
     const ec__kern *kern;  /* sampling kernels for isa and the volume */
     int32_t corridors;     /* 1: corridor starts are valid this frame */
     double eta;            /* slack for float rounding, in cells: corridors
-                              keep the separation below 1 - eta cells (or
-                              B(1 - eta)); docs/ALGORITHM.md */
+                              keep the separation below (1 - eta) times
+                              the classification's shell; ALGORITHM.md */
+    double pitch;          /* image-plane distance between adjacent pixels
+                              (at distance 1 from the eye), the larger of
+                              the two axes */
     double t_cap;          /* the corridor DDA stops here */
     double t_far;          /* no in-domain point is farther from the eye */
     int32_t w, h;
@@ -133,8 +135,6 @@ typedef struct ec__frame {
     float *dv, *db;        /* per pixel: db the corridor length
                               (progressive) or the paper's block-wise
                               depth, dv its voxel-wise depth (paper only) */
-    float *dirs;           /* progressive: unit direction of each cast ray
-                              that later levels read (3 floats a pixel) */
     int32_t *kfirst;       /* ideal: first non-empty sample, -1 none */
     const uint8_t *dist;   /* distance: ec__dist.d (NULL if not allocated) */
     int32_t leaf_shift;    /* log2 of the leaf size, -1 if not a power of
@@ -142,6 +142,9 @@ typedef struct ec__frame {
     /* current level */
     int32_t last_level;
     double r_v, r_b;       /* progressive_paper criteria of this level */
+    double lcap[2];        /* progressive: the corridor caps of this
+                              level's neighbours, along a row or column
+                              and on the diagonals */
 } ec__frame;
 
 /* Per-worker statistics. */

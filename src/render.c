@@ -30,7 +30,7 @@ struct ec_render {
     float *rgba, *z, *s, *a;   /* the outputs written: own or the caller's */
     float *own[4];         /* the renderer's own rgba, z, s, a buffers */
     size_t rs[4];          /* row strides of rgba, z, s, a in floats */
-    float *dv, *db, *dirs;
+    float *dv, *db;
     int32_t *kfirst;
     ec__class cls;
     ec__dist dist;         /* distance map, allocated for EC_DISTANCE */
@@ -145,7 +145,6 @@ static void free_buffers(ec_render *r)
     for (k = 0; k < 4; k++) ec__free(c, r->own[k]);
     ec__free(c, r->dv);
     ec__free(c, r->db);
-    ec__free(c, r->dirs);
     ec__free(c, r->kfirst);
     ec__free(c, r->tf_raw);
     ec__free(c, r->tf_table);
@@ -237,8 +236,6 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->a = (float *)ec__calloc(&tc, npix, 4);
     if (need_paper && !b.over) r->dv = (float *)ec__calloc(&tc, npix, 4);
     if (need_aux && !b.over) r->db = (float *)ec__calloc(&tc, npix, 4);
-    if (need_prog && !b.over)
-        r->dirs = (float *)ec__calloc(&tc, npix, 3 * sizeof(float));
     if ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !b.over)
         r->kfirst = (int32_t *)ec__calloc(&tc, npix, 4);
     if (!b.over)
@@ -249,7 +246,6 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
         ((d.outputs & EC_OUT_ALPHA) && !r->a) ||
         (need_paper && !r->dv) || (need_aux && !r->db) ||
-        (need_prog && !r->dirs) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
     if (ec__class_alloc(&tc, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
@@ -496,14 +492,6 @@ static void put(const ec__frame *fr, int32_t x, int32_t y,
     if (fr->alpha) fr->alpha[ys * fr->alpha_rs + xs] = o->alpha;
 }
 
-static double sin_between(const float a[3], const float b[3])
-{
-    double x = (double)a[1] * b[2] - (double)a[2] * b[1];
-    double y = (double)a[2] * b[0] - (double)a[0] * b[2];
-    double z = (double)a[0] * b[1] - (double)a[1] * b[0];
-    return sqrt(x * x + y * y + z * z);
-}
-
 /* Previous-lattice neighbours of a new pixel at interval s. */
 static int neighbours(const ec__frame *fr, int32_t x, int32_t y, int32_t s,
                       int32_t nx[4], int32_t ny[4])
@@ -535,24 +523,36 @@ static int neighbours(const ec__frame *fr, int32_t x, int32_t y, int32_t s,
     return n;
 }
 
-/* Upper bound on the rate (cells per mm of t, largest over the axes) at
- * which R'(t) moves away from the point R_i(c t) of the neighbour's
- * half-line, c = clamp(d' . d_i, 0, 1): the nearest point for angles up to
- * 90 degrees, the eye beyond. docs/ALGORITHM.md, Lemma 2. */
-static double sep_rate(const ec__frame *fr, const float d[3],
-                       const float dn[3])
+/* The start that the previous lattice certifies for the ray of pixel
+ * (x, y), new at interval s (Lemma 2; one certificate is enough): the
+ * longest corridor of its neighbours (those of neighbours(): x - s and
+ * y - s are always in the image), cut at the cap of their offset. */
+static double neighbour_start(const ec__frame *fr, int32_t x, int32_t y,
+                              int32_t s)
 {
-    double c, r = 0.0;
-    int a;
-    c = (double)d[0] * dn[0] + (double)d[1] * dn[1] + (double)d[2] * dn[2];
-    if (c < 0.0) c = 0.0;
-    if (c > 1.0) c = 1.0;
-    for (a = 0; a < 3; a++) {
-        /* times the rounded reciprocal: within the 1e-5 of the margin */
-        double w = fabs((double)d[a] - c * (double)dn[a]) * fr->inv_s[a];
-        if (w > r) r = w;
+    const float *db = fr->db;
+    const size_t w = (size_t)fr->w, i = (size_t)y * w + (size_t)x;
+    const size_t ss = (size_t)s, sw = ss * w;
+    const int xo = (x % (2 * s)) != 0, yo = (y % (2 * s)) != 0;
+    const int xp = x + s < fr->w, yp = y + s < fr->h;
+    float m;
+    double cap;
+    if (xo && !yo) {
+        m = db[i - ss];
+        if (xp && db[i + ss] > m) m = db[i + ss];
+        cap = fr->lcap[0];
+    } else if (!xo && yo) {
+        m = db[i - sw];
+        if (yp && db[i + sw] > m) m = db[i + sw];
+        cap = fr->lcap[0];
+    } else {
+        m = db[i - sw - ss];
+        if (xp && db[i - sw + ss] > m) m = db[i - sw + ss];
+        if (yp && db[i + sw - ss] > m) m = db[i + sw - ss];
+        if (xp && yp && db[i + sw + ss] > m) m = db[i + sw + ss];
+        cap = fr->lcap[1];
     }
-    return r * (1.0 + 1e-5) + 1e-6 / fr->s_min;
+    return (double)m < cap ? (double)m : cap;
 }
 
 static double paper_depth(const ec__frame *fr, size_t i)
@@ -616,27 +616,13 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
     }
     default: { /* EC_PROGRESSIVE */
         double L = 0.0;
-        if (!job->first && fr->corridors) {
-            int32_t nx[4], ny[4], n = neighbours(fr, x, y, job->s, nx, ny), q;
-            const double kb = (1.0 - fr->eta) * fr->leaf;
-            for (q = 0; q < n; q++) {
-                size_t j = (size_t)ny[q] * fr->w + nx[q];
-                double lb;
-                /* min(.., db[j]) cannot exceed L: no need for the rate */
-                if ((double)fr->db[j] <= L) continue;
-                /* a relative rounding of 2^-52 in the length is far
-                 * inside the slack eta (ALGORITHM.md) */
-                lb = kb * (1.0 / sep_rate(fr, ray.d, fr->dirs + 3 * j));
-                if ((double)fr->db[j] < lb) lb = fr->db[j];
-                if (lb > L) L = lb;
-            }
-        }
+        if (!job->first && fr->corridors)
+            L = neighbour_start(fr, x, y, job->s);
         if (!fr->last_level && fr->corridors) {
             /* this ray's corridor, for the next levels; it also certifies
              * its own samples before db (Lemma 2 with the ray as its own
              * neighbour: rho = 0) */
             double db = ec__corridor(fr, &ray, 0.0, fr->t_cap);
-            ec_memcpy(fr->dirs + 3 * i, ray.d, sizeof ray.d);
             /* stored as float rounded down, so never longer than proven */
             fr->db[i] = (float)db > db ? nextafterf((float)db, 0.0f)
                                        : (float)db;
@@ -860,7 +846,6 @@ static void derive_step_and_limits(ec_render *r, const ec_settings *st,
     double dt, tfar, tlen;
     int a;
     for (a = 0; a < 3; a++) {
-        fr->inv_s[a] = 1.0 / (double)v->s[a];
         fr->ue[a] = (fr->cam.e[a] - v->o[a]) / v->s[a];
     }
     ray_lengths(v, &fr->cam, st, &fr->s_min, &fr->dt, &tfar, &tlen);
@@ -921,7 +906,6 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     fr->alpha_rs = r->rs[3];
     fr->dv = r->dv;
     fr->db = r->db;
-    fr->dirs = r->dirs;
     fr->kfirst = r->kfirst;
     fr->dist = r->dist.d;
     fr->leaf_shift = -1;
@@ -949,30 +933,27 @@ static void derive_corridor_slack(ec_render *r)
     fr->corridors = fr->eta <= 0.25;
 }
 
-/* DDA cap: no neighbour can use a corridor beyond
- * (1 - eta) * B * sqrt(3) * s_max / sin(alpha); the smallest angle between
- * adjacent pixels is at the image corner, halved for safety */
+/* Corridor caps (docs/ALGORITHM.md, Lemma 2). The unit directions of two
+ * pixels o pixels apart (along a row or a column) differ by at most o
+ * times the pitch of the image plane at distance 1, plus the rounding of
+ * their computation (the relative and absolute margins); a separation
+ * rate of that over s_min cells per mm keeps a neighbour's corridor valid
+ * up to (1 - eta) * shell * s_min / that. */
+static double corridor_cap(const ec__frame *fr, double o)
+{
+    return (1.0 - fr->eta) * (double)fr->cls->shell * (double)fr->s_min /
+           (o * fr->pitch * (1.0 + 1.0 / 64.0) + 4e-6);
+}
+
+/* The image-plane pitch and the DDA cap: no reader uses a corridor beyond
+ * the cap of the nearest neighbours (one pixel). */
 static void derive_dda_caps(ec_render *r, double tfar)
 {
     ec__frame *fr = &r->fr;
-    const ec_volume *v = r->vol;
-    float d0[3], d1[3], d2[3];
-    double smin = 1.0, smax = v->s[0];
-    if (v->s[1] > smax) smax = v->s[1];
-    if (v->s[2] > smax) smax = v->s[2];
-    ec__camera_dir(&fr->cam, 0, 0, d0);
-    if (r->w > 1) {
-        ec__camera_dir(&fr->cam, 1, 0, d1);
-        smin = sin_between(d0, d1);
-    }
-    if (r->h > 1) {
-        double q;
-        ec__camera_dir(&fr->cam, 0, 1, d2);
-        q = sin_between(d0, d2);
-        if (q < smin) smin = q;
-    }
-    smin = 0.5 * smin + 1e-6;
-    fr->t_cap = (1.0 - fr->eta) * 1.7320508075688772 * smax / smin * fr->leaf;
+    double px = 2.0 * (double)fr->cam.t * (double)fr->cam.a / (double)r->w;
+    double py = 2.0 * (double)fr->cam.t / (double)r->h;
+    fr->pitch = px > py ? px : py;
+    fr->t_cap = corridor_cap(fr, 1.0);
     if (fr->t_cap > tfar) fr->t_cap = tfar;
 }
 
@@ -1091,6 +1072,13 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
         job.first = l == 0;
         job.pass = 1;
         r->fr.last_level = l == n_levels - 1;
+        if (st.method == EC_PROGRESSIVE && l > 0 && r->fr.corridors) {
+            /* neighbours interval pixels away, or interval * sqrt(2)
+             * on the diagonals (the constant rounded up) */
+            r->fr.lcap[0] = corridor_cap(&r->fr, (double)interval);
+            r->fr.lcap[1] = corridor_cap(&r->fr,
+                                         1.4142135623730951 * interval);
+        }
         if (st.method == EC_PROGRESSIVE_PAPER && l > 0) {
             double a0 = 2.0 * atan(2.0 * interval * (double)r->fr.cam.t /
                                    (double)r->h);
