@@ -101,6 +101,10 @@ typedef struct ec__frame {
     int32_t n[3], nc[3], leaf;
     float dt;
     float ue[3];           /* (eye - origin) / spacing: every ray's ue */
+    double u_err[3];       /* per axis: bound on how far a sample's float
+                              coordinate near a face of the domain is from
+                              the exact ue + k dt ud, plus the rounding of
+                              a double exit estimate (ec__ray_setup) */
     int32_t k_max;         /* no sample index beyond this is ever taken
                               (past the domain or past t_max) */
     int32_t k_tmax;        /* last sample index with t_k <= t_max */

@@ -157,13 +157,26 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
 {
     const ec_volume *v = fr->vol;
     int32_t kin = 0, kout = fr->k_tmax + 1;
+    double gx[3], dx[3], hmin = INFINITY;
     int a;
     ec__camera_dir(&fr->cam, x, y, ray->d);
     for (a = 0; a < 3; a++) {
+        double ue, iu, h, top = (double)(fr->n[a] - 1);
         ray->ue[a] = fr->ue[a];
         ray->ud[a] = ray->d[a] / v->s[a];
         ray->inv_ud[a] = ray->ud[a] != 0.0f
                          ? 1.0 / ((double)ray->ud[a] * (double)fr->dt) : 0.0;
+        if (ray->ud[a] == 0.0f) continue;
+        /* where the exact line leaves the domain on this axis, and how far
+         * the float positions' exit can be from it, in samples
+         * (fr->u_err, ALGORITHM.md section 0); the search starts at k = 0,
+         * so an exit behind the eye is at 0 */
+        ue = ray->ue[a];
+        iu = ray->inv_ud[a];
+        gx[a] = (ray->ud[a] > 0.0f ? top - ue : 0.0 - ue) * iu;
+        dx[a] = fr->u_err[a] * fabs(iu) + 2.0;
+        h = gx[a] + dx[a] > 0.0 ? gx[a] + dx[a] : 0.0;
+        if (h < hmin) hmin = h;
     }
     for (a = 0; a < 3 && kin < kout; a++) {
         double ue = ray->ue[a], ud = ray->ud[a], iu = ray->inv_ud[a];
@@ -180,13 +193,17 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
             /* u >= 0 becomes true, then u <= n-1 becomes false */
             lo = axis_ok(fr, ray, a, 0, 0) ? 0
                  : first_true(fr, ray, a, 0, 1, 0, fr->k_max, (0.0 - ue) * iu);
-            hi = first_true(fr, ray, a, 1, 0, 0, fr->k_max, (top - ue) * iu);
         } else {
             lo = axis_ok(fr, ray, a, 1, 0) ? 0
                  : first_true(fr, ray, a, 1, 1, 0, fr->k_max, (top - ue) * iu);
-            hi = first_true(fr, ray, a, 0, 0, 0, fr->k_max, (0.0 - ue) * iu);
         }
         if (lo > kin) kin = lo;
+        /* an axis whose exit is surely after another axis's exit cannot
+         * end the ray: its exact search is not needed */
+        if (gx[a] - dx[a] > hmin) continue;
+        hi = ud > 0.0
+             ? first_true(fr, ray, a, 1, 0, 0, fr->k_max, (top - ue) * iu)
+             : first_true(fr, ray, a, 0, 0, 0, fr->k_max, (0.0 - ue) * iu);
         if (hi < kout) kout = hi;
     }
     if (kin >= kout) kin = kout = 0;

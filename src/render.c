@@ -846,7 +846,15 @@ static void derive_step_and_limits(ec_render *r, const ec_settings *st,
     double dt, tfar, tlen;
     int a;
     for (a = 0; a < 3; a++) {
+        double m;
         fr->ue[a] = (fr->cam.e[a] - v->o[a]) / v->s[a];
+        /* near a face, |u| and |t_k ud| are at most m: three roundings
+         * to nearest (t_k, t_k ud, ue + t_k ud) within 2^-24 of values up
+         * to m, taken as 4 m 2^-24, plus what flush-to-zero can take;
+         * 1e-9 m for the relative rounding of the double estimate
+         * (m - ue) / (ud dt), added in units of ud dt */
+        m = fabs((double)fr->ue[a]) + (double)(v->n[a] - 1);
+        fr->u_err[a] = 4.0 * 5.9604644775390625e-08 * m + 1e-37 + 1e-9 * m;
     }
     ray_lengths(v, &fr->cam, st, &fr->s_min, &fr->dt, &tfar, &tlen);
     dt = fr->dt;

@@ -1465,6 +1465,118 @@ static void run_ref_case(ec_ctx *ctx, const ref_case *rc_)
     free(vals);
 }
 
+/* The domain interval [k_in, k_out) of every ray, against the reference's
+ * scan of every sample with the float predicate: in a volume of constant
+ * value and a TF of constant small opacity every in-domain sample is
+ * composited, so the opacity is a function of their count, and Z and S
+ * are the first one. The exit of a ray is searched exactly only on the
+ * axes whose estimate can be the first exit (ec__ray_setup); eyes inside,
+ * outside and on faces, directions with zero and tiny components, and
+ * anisotropic spacings make the estimates tight and wrong alike. */
+static void test_domain_interval(void **state)
+{
+    static const float nodes[] = {0.0f, 0.9f, 0.6f, 0.3f, 0.013f,
+                                  255.0f, 0.9f, 0.6f, 0.3f, 0.013f};
+    static const int32_t methods[] = {EC_BRUTE, EC_BLOCK, EC_PROGRESSIVE};
+    uint32_t seed = 12345u;
+    int32_t c, ncase = 0, nhit = 0;
+#define RND() (seed = seed * 1664525u + 1013904223u, (double)(seed >> 8) / 16777216.0)
+    for (c = 0; c < 12; c++) {
+        int32_t n[3], a, i, cam_i, w = 5, h = 4;
+        float sp[3], org[3], *vals;
+        size_t nv;
+        ec_tf *tf;
+        scene sc;
+        rvol V;
+        rtf T;
+        rset R;
+        float dt, minsp;
+        for (a = 0; a < 3; a++) {
+            n[a] = 2 + (int32_t)(RND() * 18.0);
+            sp[a] = (float)(0.3 + 2.7 * RND());
+            org[a] = (float)(-10.0 + 20.0 * RND());
+        }
+        nv = (size_t)n[0] * n[1] * n[2];
+        vals = malloc(nv * sizeof(float));
+        assert_non_null(vals);
+        for (i = 0; i < (int32_t)nv; i++) vals[i] = 100.0f;
+        assert_int_equal(ec_tf_create_from_nodes(*state, nodes, 2, 256, 0.0f, &tf), EC_OK);
+        scene_open(*state, &sc, mkvol(*state, c % 2 ? EC_U8 : EC_I16, n[0], n[1], n[2],
+                                      sp, org, vals), tf, w, h);
+        memcpy(V.n, n, sizeof V.n);
+        memcpy(V.s, sp, sizeof V.s);
+        memcpy(V.o, org, sizeof V.o);
+        V.v = vals;
+        minsp = sp[0] < sp[1] ? sp[0] : sp[1];
+        if (sp[2] < minsp) minsp = sp[2];
+        dt = 0.5f * minsp;
+        rtf_init(&T, tf->rgba, tf->m, tf->lo, tf->hi, (double)dt, (double)minsp);
+        for (cam_i = 0; cam_i < 24; cam_i++) {
+            ec_camera cam;
+            ec_settings st;
+            rcam cm;
+            float e[3], f[3];
+            int32_t mi, x, y;
+            for (a = 0; a < 3; a++) {
+                double ext = (double)(n[a] - 1) * sp[a], q = RND();
+                /* inside, outside, or exactly on a face */
+                if (q < 0.15) e[a] = org[a];
+                else if (q < 0.3) e[a] = (float)(org[a] + ext);
+                else e[a] = (float)(org[a] - 0.5 * ext + 2.0 * ext * RND());
+                q = RND();
+                f[a] = q < 0.15 ? 0.0f : (q < 0.25 ? 1e-7f : (float)(2.0 * RND() - 1.0));
+            }
+            if (f[0] == 0.0f && f[1] == 0.0f && f[2] == 0.0f) f[2] = 1.0f;
+            set_cam(&cam, e[0], e[1], e[2], f[0], f[1], f[2],
+                    fabsf(f[1]) > 0.9f * fabsf(f[0]) + 0.9f * fabsf(f[2]) ? 1.0f : 0.0f,
+                    fabsf(f[1]) > 0.9f * fabsf(f[0]) + 0.9f * fabsf(f[2]) ? 0.0f : 1.0f,
+                    0.0f, (float)(20.0 + 100.0 * RND()));
+            rcam_init(&cm, &cam, w, h);
+            for (mi = 0; mi < 3; mi++) {
+                const float *rgba, *Zb, *Sb;
+                ec_settings_init(&st);
+                st.method = methods[mi];
+                st.shade = 0;
+                st.ert_eps = 0.0f;
+                st.ns = 2;
+                rset_from(&R, &st, dt);
+                if (ec_render_run(sc.r, &cam, &st, NULL, NULL, NULL) != EC_OK)
+                    fail_msg("case %d camera %d: %s", (int)c, (int)cam_i,
+                             ec_render_last_error(sc.r));
+                rgba = ec_render_output(sc.r, EC_OUT_RGBA);
+                Zb = ec_render_output(sc.r, EC_OUT_DEPTH);
+                Sb = ec_render_output(sc.r, EC_OUT_SKIP);
+                for (y = 0; y < h; y++)
+                    for (x = 0; x < w; x++) {
+                        size_t p = (size_t)y * w + x;
+                        float d[3], want[4], Z, S;
+                        long ns;
+                        rcam_dir(&cm, x, y, d);
+                        ref_ray(&V, &T, &R, cam.eye, d, want, &Z, &S, &ns);
+                        if (rgba[4 * p + 3] != want[3] || Zb[p] != Z ||
+                            (st.method == EC_BRUTE && Sb[p] != S))
+                            fail_msg("case %d camera %d method %s pixel (%d,%d): "
+                                     "A %.9g Z %.9g S %.9g, want A %.9g Z %.9g S %.9g "
+                                     "(%ld samples)", (int)c, (int)cam_i,
+                                     ec_method_name(st.method), (int)x, (int)y,
+                                     (double)rgba[4 * p + 3], (double)Zb[p],
+                                     (double)Sb[p], (double)want[3], (double)Z,
+                                     (double)S, ns);
+                        if (mi == 0 && ns > 0) nhit++;
+                    }
+                ncase++;
+            }
+        }
+        free(T.E);
+        scene_close(&sc);
+        free(vals);
+    }
+#undef RND
+    /* the scenes must be meaningful: most rays cross the volume */
+    assert_true(ncase == 12 * 24 * 3);
+    if (nhit < 12 * 24 * 5 * 4 / 4) fail_msg("only %d rays of %d cross a volume", (int)nhit, 12 * 24 * 20);
+}
+
 static void test_reference_renders(void **state)
 {
     ref_case c;
@@ -1657,6 +1769,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_gradient_render, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_depth_slab, setup_ctx, teardown_ctx),
         cmocka_unit_test_setup_teardown(test_reference_renders, setup_ctx, teardown_ctx),
+        cmocka_unit_test_setup_teardown(test_domain_interval, setup_ctx, teardown_ctx),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
