@@ -327,6 +327,9 @@ void ec__camera_dir(const ec__camera *c, int32_t x, int32_t y, float d[3]);
 typedef struct ec__shade {
     int32_t on;
     float ka, kd, ks, shininess, k1, k2;
+    int32_t ipow;          /* shininess as an integer 0..256 for powers by
+                              squaring, -1 if it is not one */
+    int32_t att;           /* 1: distance attenuation (k1 or k2 not 0) */
 } ec__shade;
 
 /* SPEC 4: shaded colour of a sample with TF colour rgb at voxel coordinate

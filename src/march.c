@@ -29,7 +29,7 @@
  * operations for every method and thread), else powf. */
 static inline float spec_pow(float c, float e)
 {
-    if (e == (float)(int32_t)e && e <= 256.0f) {
+    if (e <= 256.0f && e == (float)(int32_t)e) {
         int32_t n = (int32_t)e;
         float r = 1.0f, b = c;
         while (n) {
@@ -522,7 +522,7 @@ static inline void tf_eval_d(const ec__frame *fr, double val, double out[4])
 
 static inline double spec_pow_d(double c, float e)
 {
-    if (e == (float)(int32_t)e && e <= 256.0f) {
+    if (e <= 256.0f && e == (float)(int32_t)e) {
         int32_t n = (int32_t)e;
         double r = 1.0, b = c;
         while (n) {

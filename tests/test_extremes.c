@@ -1410,6 +1410,51 @@ static void test_tf_opaque_shaded(void **state)
     scene_close(&s);
 }
 
+/* Shininess at and past the powers by squaring (integers up to 256) and
+ * far past any int32_t: every ISA and lossless method gives the bits of
+ * scalar brute force, and a huge exponent takes the specular term of
+ * every c < 1 to 0, so only pixels whose c is 1 can differ from ks = 0
+ * (none on this oblique view). */
+static void test_shininess_extremes(void **state)
+{
+    static const float sh[] = {0.0f, 1.0f, 255.0f, 256.0f, 256.5f, 257.0f,
+                               3e9f, 1e30f, FLT_MAX};
+    ec_ctx *ctx = *state;
+    double u[3] = {6.0, 5.0, -10.0};
+    float e[3], tab[12] = {0.2f, 0.4f, 0.6f, 0.0f, 0.9f, 0.8f, 0.7f, 0.3f,
+                           1.0f, 1.0f, 1.0f, 0.6f};
+    const float f[3] = {0.31f, 0.17f, 1.0f};
+    ec_camera cam;
+    ec_settings st;
+    ec_tf *tf = NULL;
+    img ref, noks;
+    scene s;
+    size_t i, n = 15 * 13;
+    char what[64];
+    world(&V16, u, e);
+    scene_open(&s, ctx, &V16, -32768, 32767, 4, 15, 13, 1);
+    assert_int_equal(ec_tf_create(ctx, tab, 3, -32768.0f, 32767.0f, 0.0f, &tf),
+                     EC_OK);
+    scene_tf(&s, tf);
+    cam_set(&cam, e, f, 50.0f);
+    settings_base(&st, 0.0f, 1, 4);
+    st.ks = 0.0f;
+    render_all(&s, &cam, &st, &noks, NULL, "ks 0");
+    for (i = 0; i < sizeof sh / sizeof sh[0]; i++) {
+        settings_base(&st, 0.0f, 1, 4);
+        st.shininess = sh[i];
+        snprintf(what, sizeof what, "shininess %g", (double)sh[i]);
+        render_all(&s, &cam, &st, &ref, NULL, what);
+        if (sh[i] >= 3e9f)
+            assert_memory_equal(ref.rgba, noks.rgba, 16 * n);
+        else if (sh[i] <= 1.0f)
+            assert_memory_not_equal(ref.rgba, noks.rgba, 16 * n);
+        img_free(&ref);
+    }
+    img_free(&noks);
+    scene_close(&s);
+}
+
 /* ================================================================ steps */
 
 static void test_step_extremes(void **state)
@@ -1630,6 +1675,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_tf_transparent, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_opacity_and_ert, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_tf_opaque_shaded, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_shininess_extremes, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_step_extremes, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_tmax_large, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_denormal_settings, setup_alarm_ctx, teardown_alarm_ctx),

@@ -596,9 +596,7 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
     const ec_volume *v = fr->vol;
     const ec__shade *sh = &fr->shade;
     const int32_t m = qu->n, mode = fr->gradient, on = sh->on;
-    const int32_t ipow = sh->shininess == (float)(int32_t)sh->shininess &&
-                         sh->shininess <= 256.0f;
-    const int32_t att = sh->k1 != 0.0f || sh->k2 != 0.0f;
+    const int32_t ipow = sh->ipow >= 0, att = sh->att;
     int32_t j;
     for (j = 0; j < m; j += W) {
         int32_t q;
@@ -633,7 +631,7 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
             c = VF_DIV(c, VF_SQRT(gg));
             f = VF_ADD(VF_SET1(sh->ka), VF_MUL(VF_SET1(sh->kd), c));
             if (ipow) {
-                spec = kpow_int(c, (int32_t)sh->shininess);
+                spec = kpow_int(c, sh->ipow);
             } else {
                 float cs[W];
                 VF_STORE(cs, c);
