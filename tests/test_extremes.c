@@ -1368,27 +1368,37 @@ static void test_opacity_and_ert(void **state)
     column_case(ctx, 1e-3f, 1.0f / 256.0f, "opacity 1e-3");
 }
 
+/* The 15x13 view of V16 from voxel position u along f (fov 50) with a TF
+ * table of m entries over the whole int16 range. */
+static void v16_view(scene *s, ec_ctx *ctx, const double u[3], const float f[3],
+                     const float *tab, int32_t m, int32_t threads,
+                     ec_camera *cam)
+{
+    float e[3];
+    ec_tf *tf = NULL;
+    world(&V16, u, e);
+    scene_open(s, ctx, &V16, -32768, 32767, 4, 15, 13, threads);
+    assert_int_equal(ec_tf_create(ctx, tab, m, -32768.0f, 32767.0f, 0.0f, &tf),
+                     EC_OK);
+    scene_tf(s, tf);
+    cam_set(cam, e, f, 50.0f);
+}
+
 /* TF all opaque over the whole scalar range, with shading: the first
  * in-domain sample of every ray ends it (A = 1 exactly). */
 static void test_tf_opaque_shaded(void **state)
 {
     ec_ctx *ctx = *state;
-    double u[3] = {6.0, 5.0, -10.0};
-    float e[3], tab[8] = {0.2f, 0.4f, 0.6f, 1.0f, 0.9f, 0.8f, 0.7f, 1.0f};
+    const double u[3] = {6.0, 5.0, -10.0};
+    const float tab[8] = {0.2f, 0.4f, 0.6f, 1.0f, 0.9f, 0.8f, 0.7f, 1.0f};
     const float f[3] = {0.02f, 0.05f, 1.0f};
     ec_frame_stats fst[EC_N_METHODS];
     ec_camera cam;
     ec_settings st;
-    ec_tf *tf = NULL;
     img ref;
     scene s;
     size_t p;
-    world(&V16, u, e);
-    scene_open(&s, ctx, &V16, -32768, 32767, 4, 15, 13, 2);
-    assert_int_equal(ec_tf_create(ctx, tab, 2, -32768.0f, 32767.0f, 0.0f, &tf),
-                     EC_OK);
-    scene_tf(&s, tf);
-    cam_set(&cam, e, f, 50.0f);
+    v16_view(&s, ctx, u, f, tab, 2, 2, &cam);
     settings_base(&st, 0.0f, 1, 4);
     st.ert_eps = 0.0f;
     render_all(&s, &cam, &st, &ref, fst, "all opaque");
@@ -1420,23 +1430,17 @@ static void test_shininess_extremes(void **state)
     static const float sh[] = {0.0f, 1.0f, 255.0f, 256.0f, 256.5f, 257.0f,
                                3e9f, 1e30f, FLT_MAX};
     ec_ctx *ctx = *state;
-    double u[3] = {6.0, 5.0, -10.0};
-    float e[3], tab[12] = {0.2f, 0.4f, 0.6f, 0.0f, 0.9f, 0.8f, 0.7f, 0.3f,
+    const double u[3] = {6.0, 5.0, -10.0};
+    const float tab[12] = {0.2f, 0.4f, 0.6f, 0.0f, 0.9f, 0.8f, 0.7f, 0.3f,
                            1.0f, 1.0f, 1.0f, 0.6f};
     const float f[3] = {0.31f, 0.17f, 1.0f};
     ec_camera cam;
     ec_settings st;
-    ec_tf *tf = NULL;
     img ref, noks;
     scene s;
     size_t i, n = 15 * 13;
     char what[64];
-    world(&V16, u, e);
-    scene_open(&s, ctx, &V16, -32768, 32767, 4, 15, 13, 1);
-    assert_int_equal(ec_tf_create(ctx, tab, 3, -32768.0f, 32767.0f, 0.0f, &tf),
-                     EC_OK);
-    scene_tf(&s, tf);
-    cam_set(&cam, e, f, 50.0f);
+    v16_view(&s, ctx, u, f, tab, 3, 1, &cam);
     settings_base(&st, 0.0f, 1, 4);
     st.ks = 0.0f;
     render_all(&s, &cam, &st, &noks, NULL, "ks 0");
