@@ -342,11 +342,10 @@ static void shell_slab(void *arg, int32_t worker, int32_t pk)
                             q[a] = p[a] + d[a];
                             if (q[a] < 0 || q[a] >= nb[a]) out = 1;
                             /* the neighbour's cells within one cell of
-                             * block p */
-                            lo[a] = d[a] > 0 ? q[a] * B
-                                    : (d[a] < 0 ? q[a] * B + B - 1 : q[a] * B);
-                            hi[a] = d[a] < 0 ? q[a] * B + B - 1
-                                    : (d[a] > 0 ? q[a] * B : q[a] * B + B - 1);
+                             * block p: its layer next to p, or all of
+                             * them along an axis where d is 0 */
+                            lo[a] = d[a] < 0 ? q[a] * B + B - 1 : q[a] * B;
+                            hi[a] = d[a] > 0 ? q[a] * B : q[a] * B + B - 1;
                         }
                         /* blocks outside the grid have no cells */
                         if (out || c->blk_t[(size_t)q[0] + (size_t)nb[0] *

@@ -332,6 +332,15 @@ typedef struct ec__shade {
     int32_t att;           /* 1: distance attenuation (k1 or k2 not 0) */
 } ec__shade;
 
+/* The shininess as an exponent for powers by squaring (an integer 0..256),
+ * or -1 for powf: one choice for every ISA and precision, so that they
+ * give the same bits. */
+static inline int32_t ec__int_exponent(float e)
+{
+    return e >= 0.0f && e <= 256.0f && e == (float)(int32_t)e ? (int32_t)e
+                                                              : -1;
+}
+
 /* SPEC 4: shaded colour of a sample with TF colour rgb at voxel coordinate
  * u (in the domain), ray direction d (world), distance t. */
 void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],

@@ -29,8 +29,8 @@
  * operations for every method and thread), else powf. */
 static inline float spec_pow(float c, float e)
 {
-    if (e <= 256.0f && e == (float)(int32_t)e) {
-        int32_t n = (int32_t)e;
+    int32_t n = ec__int_exponent(e);
+    if (n >= 0) {
         float r = 1.0f, b = c;
         while (n) {
             if (n & 1) r *= b;
@@ -522,8 +522,8 @@ static inline void tf_eval_d(const ec__frame *fr, double val, double out[4])
 
 static inline double spec_pow_d(double c, float e)
 {
-    if (e <= 256.0f && e == (float)(int32_t)e) {
-        int32_t n = (int32_t)e;
+    int32_t n = ec__int_exponent(e);
+    if (n >= 0) {
         double r = 1.0, b = c;
         while (n) {
             if (n & 1) r *= b;
