@@ -11,6 +11,8 @@
 #   make trade           speed/accuracy trade-off of the settings (a few
 #                        minutes): bench/results/trade.{csv,md}, trade_*.png
 #   make bench-vtk       peer benchmark against VTK's CPU ray caster
+#   make split           where a frame's time goes, per method (a few
+#                        minutes): bench/results/split.{csv,md}
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 WITH_DICOM=0/1
@@ -145,7 +147,7 @@ BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
 
 .PHONY: all lib examples check check-python sanitize check-asan check-ubsan check-tsan \
         gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
-        demo bench bench-deps trade trade-deps deps install install-pc install-static install-shared \
+        demo bench bench-deps split trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
 
 all: features lib examples
@@ -398,6 +400,9 @@ trade: $(O)/bench/trade $(TOOLS)
 	sh bench/trade.sh $(O) $(TRADE_ARGS)
 
 trade-deps: bench-deps
+
+split: $(TOOLS)
+	python3 bench/split.py $(O) $(SPLIT_ARGS)
 
 bench-deps:
 	@if python3 -c "import matplotlib" >/dev/null 2>&1 || \
