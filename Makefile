@@ -143,7 +143,7 @@ TOOLS := $(O)/endocast-render $(O)/endocast-phantom
 TEST_SRC := $(wildcard tests/test_*.c)
 TESTS := $(TEST_SRC:tests/%.c=$(O)/tests/%)
 BENCH_SRC := $(wildcard bench/bench_*.c)
-BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline
+BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline $(O)/bench/ab
 
 .PHONY: all lib examples check check-python sanitize check-asan check-ubsan check-tsan \
         gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
@@ -234,7 +234,9 @@ $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
 # The shared library is only for the ctypes and Python steps: builds that
 # skip them (the sanitizer and portable builds) do not compile it.
 CHECK_SHARED := $(if $(filter 1,$(SKIP_CTYPES)),,$(SHARED))
-check: features $(TESTS) $(TOOLS) $(CHECK_SHARED)
+# bench/ab (two shared-library builds in one process) with the shared library
+CHECK_AB := $(if $(CHECK_SHARED),$(O)/bench/ab,)
+check: features $(TESTS) $(TOOLS) $(CHECK_SHARED) $(CHECK_AB)
 ifneq ($(HAVE_CMOCKA),1)
 	@echo "cmocka not found: apt-get install libcmocka-dev (or: make deps)"; exit 1
 endif
@@ -414,6 +416,8 @@ bench-deps:
 
 # Any bench/NAME.c builds into $(O)/bench/NAME, linked with the static
 # library so that it can reach the internal ec__ functions.
+# dlopen: in libc since glibc 2.34 and in musl, in libdl before
+$(O)/bench/ab: CORE_LIBS += -ldl
 $(O)/bench/%: bench/%.c $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \

@@ -484,6 +484,42 @@ else
     ok "nothing written before the unwritable output"
 fi
 
+# --- bench/ab: two builds of the shared library in one process ------------
+AB="$B/bench/ab"
+SO=$(ls "$B"/libendocast.so.*.*.* 2>/dev/null | head -n 1)
+if [ -x "$AB" ] && [ -n "$SO" ]; then
+    # the same build under two names: loaded twice, the same images
+    cp "$SO" "$T/libA.so" && cp "$SO" "$T/libB.so"
+    run "ab, one build twice" "$AB" "$T/libA.so" "$T/libB.so" "$V" "$PATHF" \
+        "$TF" --frames 2 --reps 1 --size 40
+    grep -q '^images identical: yes$' "$T/out" ||
+        bad "ab images identical: $(cat "$T/out")"
+    grep -q '^B/A per frame: median [0-9.]*, p10-p90' "$T/out" ||
+        bad "ab ratio line: $(cat "$T/out")"
+    # bad input: exit 1 and an "ab: " message naming it
+    ab_refuses() {
+        want=$1
+        shift
+        "$AB" "$@" >"$T/out" 2>"$T/err"
+        rc=$?
+        if [ "$rc" -eq 1 ] && grep -q "^ab: .*$want" "$T/err"; then
+            ok "ab refuses: $want"
+        else
+            bad "ab refuses $want: exit $rc"
+        fi
+    }
+    ab_refuses nolib.so "$T/libA.so" "$T/nolib.so" "$V" "$PATHF" "$TF"
+    ab_refuses nosuch "$T/libA.so" "$T/libB.so" "$V" "$PATHF" "$TF" \
+        --method nosuch --frames 1
+    ab_refuses "bad option" "$T/libA.so" "$T/libB.so" "$V" "$PATHF" "$TF" \
+        --frames 0
+    ab_refuses "unknown option" "$T/libA.so" "$T/libB.so" "$V" "$PATHF" \
+        "$TF" --fast 1
+else
+    skip=$((skip + 1))
+    echo "cli: bench/ab checks skipped (no shared library or ab in this build)"
+fi
+
 # --- DICOM directory ------------------------------------------------------
 DCM="${EC_DATA_DIR:-../shared/data}/chest_ct_dicom"
 "$R" --version >"$T/ver" 2>&1
