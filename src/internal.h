@@ -332,17 +332,22 @@ typedef struct ec__shade {
     int32_t att;           /* 1: distance attenuation (k1 or k2 not 0) */
 } ec__shade;
 
-/* The shininess as an exponent for powers by squaring (an integer 0..256),
- * or -1 for powf: one choice for every ISA and precision, so that they
- * give the same bits. */
-static inline int32_t ec__int_exponent(float e)
+/* Sets the choices derived from the parameters: ipow, the shininess as an
+ * exponent for powers by squaring (an integer 0..256) or -1 for powf, and
+ * att. One choice for every ISA and precision, so that they give the same
+ * bits; made once a frame. */
+static inline void ec__shade_derive(ec__shade *sh)
 {
-    return e >= 0.0f && e <= 256.0f && e == (float)(int32_t)e ? (int32_t)e
-                                                              : -1;
+    const float e = sh->shininess;
+    /* the range test first: casting a float beyond int32 is undefined */
+    sh->ipow = e >= 0.0f && e <= 256.0f && e == (float)(int32_t)e
+               ? (int32_t)e : -1;
+    sh->att = sh->k1 != 0.0f || sh->k2 != 0.0f;
 }
 
 /* SPEC 4: shaded colour of a sample with TF colour rgb at voxel coordinate
- * u (in the domain), ray direction d (world), distance t. */
+ * u (in the domain), ray direction d (world), distance t. sh's ipow and
+ * att are not read: they are derived from its parameters. */
 void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
                       const float d[3], float t, const float rgb[3],
                       float out[3]);

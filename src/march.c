@@ -25,11 +25,11 @@
 
 /* ------------------------------------------------------------ shading */
 
-/* c^e for e >= 0: by squaring when e is a small integer (exact same
- * operations for every method and thread), else powf. */
-static inline float spec_pow(float c, float e)
+/* c^e for e >= 0: by squaring when e is the small integer n >= 0
+ * (ec__shade.ipow: exact same operations for every method and thread),
+ * else powf. */
+static inline float spec_pow(float c, int32_t n, float e)
 {
-    int32_t n = ec__int_exponent(e);
     if (n >= 0) {
         float r = 1.0f, b = c;
         while (n) {
@@ -52,13 +52,13 @@ EC_INLINE void light_f(const ec__shade *sh, const float g[3], const float d[3],
         float gl = ec_sqrtf(gg), spec;
         c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
         f = sh->ka + sh->kd * c;
-        spec = sh->ks * spec_pow(c, sh->shininess);
+        spec = sh->ks * spec_pow(c, sh->ipow, sh->shininess);
         for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
     } else {
         f = sh->ka + sh->kd;
         for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
     }
-    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+    if (sh->att) {
         float att = 1.0f / (1.0f + sh->k1 * t + sh->k2 * t * t);
         for (a = 0; a < 3; a++) out[a] *= att;
     }
@@ -83,7 +83,9 @@ void ec__shade_sample(const ec_volume *v, const ec__shade *sh, const float u[3],
                       const float d[3], float t, const float rgb[3],
                       float out[3])
 {
-    shade_ty(v, v->type, EC_GRADIENT_FIELD, sh, u, d, t, rgb, out);
+    ec__shade s = *sh;
+    ec__shade_derive(&s);
+    shade_ty(v, v->type, EC_GRADIENT_FIELD, &s, u, d, t, rgb, out);
 }
 
 /* -------------------------------------------------------------- rays */
@@ -520,9 +522,8 @@ static inline void tf_eval_d(const ec__frame *fr, double val, double out[4])
         out[c] = (1.0 - w) * (double)e0[c] + w * (double)e1[c];
 }
 
-static inline double spec_pow_d(double c, float e)
+static inline double spec_pow_d(double c, int32_t n, float e)
 {
-    int32_t n = ec__int_exponent(e);
     if (n >= 0) {
         double r = 1.0, b = c;
         while (n) {
@@ -543,14 +544,14 @@ static void light_d(const ec__shade *sh, const double g[3], const float d[3],
     int a;
     if (gg > 0.0) {
         double c = fabs(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / sqrt(gg);
-        double spec = (double)sh->ks * spec_pow_d(c, sh->shininess);
+        double spec = (double)sh->ks * spec_pow_d(c, sh->ipow, sh->shininess);
         f = (double)sh->ka + (double)sh->kd * c;
         for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;
     } else {
         f = (double)sh->ka + (double)sh->kd;
         for (a = 0; a < 3; a++) out[a] = rgb[a] * f;
     }
-    if (sh->k1 != 0.0f || sh->k2 != 0.0f) {
+    if (sh->att) {
         double att = 1.0 / (1.0 + (double)sh->k1 * t + (double)sh->k2 * t * t);
         for (a = 0; a < 3; a++) out[a] *= att;
     }

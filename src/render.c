@@ -885,9 +885,7 @@ static void derive_shading(ec__frame *fr, const ec_settings *st)
     fr->shade.shininess = st->shininess;
     fr->shade.k1 = st->k1;
     fr->shade.k2 = st->k2;
-    /* the kernels' per-call choices, once a frame */
-    fr->shade.ipow = ec__int_exponent(st->shininess);
-    fr->shade.att = st->k1 != 0.0f || st->k2 != 0.0f;
+    ec__shade_derive(&fr->shade);
 }
 
 /* Volume, pyramid, classification, method and the output buffers. */
