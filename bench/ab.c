@@ -10,7 +10,7 @@
  *
  *   ab LIB_A.so LIB_B.so VOLUME.nrrd PATH.txt TF.txt [--frames N]
  *      [--reps N] [--size N] [--step MM] [--method NAME]
- *      [--gradient NAME] [--ns N] [--threads N]
+ *      [--gradient NAME] [--isa NAME] [--ns N] [--threads N]
  *
  * Settings not given keep each library's defaults (leaf size, Ns, step,
  * method progressive, gradient). A frame's time is the best of --reps renders (ec_frame_stats.ms: no
@@ -54,6 +54,7 @@ typedef struct api {
     const char *(*render_last_error)(const ec_render *);
     ec_status (*method_from_name)(const char *, int32_t *);
     ec_status (*gradient_from_name)(const char *, int32_t *);
+    ec_status (*isa_from_name)(const char *, int32_t *);
     /* readers (used from LIB_A only) */
     ec_status (*read_nrrd)(const char *, const ec_io_read_options *,
                            ec_io_volume *, char *, size_t);
@@ -112,6 +113,7 @@ static void load(api *a, const char *path)
     LOAD(a, render_last_error, "ec_render_last_error");
     LOAD(a, method_from_name, "ec_method_from_name");
     LOAD(a, gradient_from_name, "ec_gradient_from_name");
+    LOAD(a, isa_from_name, "ec_isa_from_name");
     LOAD(a, read_nrrd, "ec_io_read_nrrd");
     LOAD(a, read_path, "ec_io_read_path");
     LOAD(a, read_tf, "ec_io_read_tf");
@@ -162,7 +164,7 @@ int main(int argc, char **argv)
     int32_t n_cams = 0, n_nodes = 0;
     int n_frames = 20, reps = 2, size = 256, threads = 1, ns = 0, i, f;
     float step = 0.0f;
-    const char *method = "progressive", *gradient = NULL;
+    const char *method = "progressive", *gradient = NULL, *isa = NULL;
     char msg[512];
     double *t[2], *ratio;
     int same = 1;
@@ -172,7 +174,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: ab LIB_A.so LIB_B.so VOLUME.nrrd PATH.txt "
                         "TF.txt [--frames N] [--reps N] [--size N] "
                         "[--step MM] [--method NAME] [--gradient NAME] "
-                        "[--ns N] [--threads N]\n");
+                        "[--isa NAME] [--ns N] [--threads N]\n");
         return 1;
     }
     for (i = 6; i + 1 < argc; i += 2) {
@@ -183,6 +185,7 @@ int main(int argc, char **argv)
         else if (!strcmp(o, "--step")) step = (float)atof(v);
         else if (!strcmp(o, "--method")) method = v;
         else if (!strcmp(o, "--gradient")) gradient = v;
+        else if (!strcmp(o, "--isa")) isa = v;
         else if (!strcmp(o, "--ns")) ns = atoi(v);
         else if (!strcmp(o, "--threads")) threads = atoi(v);
         else {
@@ -248,9 +251,12 @@ int main(int argc, char **argv)
             if (ns > 0) st[i].ns = ns;
             if (a->method_from_name(method, &st[i].method) != EC_OK ||
                 (gradient && a->gradient_from_name(gradient,
-                                                   &st[i].gradient) != EC_OK)) {
-                fprintf(stderr, "ab: %s: unknown method %s or gradient %s\n",
-                        a->path, method, gradient ? gradient : "(default)");
+                                                   &st[i].gradient) != EC_OK) ||
+                (isa && a->isa_from_name(isa, &st[i].isa) != EC_OK)) {
+                fprintf(stderr, "ab: %s: unknown method %s, gradient %s or "
+                        "isa %s\n", a->path, method,
+                        gradient ? gradient : "(default)",
+                        isa ? isa : "(default)");
                 return 1;
             }
         }
