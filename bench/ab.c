@@ -158,6 +158,7 @@ static double run(api *a, const ec_camera *cam, const ec_settings *st,
 int main(int argc, char **argv)
 {
     api lib[2];
+    ec_settings st[2];
     ec_io_volume iv;
     ec_volume_desc vd;
     float *cams = NULL, *nodes = NULL, *frames = NULL;
@@ -230,6 +231,23 @@ int main(int argc, char **argv)
             return 1;
         }
     }
+    /* the same settings for every frame, in each library's own defaults */
+    for (i = 0; i < 2; i++) {
+        api *a = &lib[i];
+        a->settings_init_size(&st[i], sizeof st[i]);
+        st[i].step = step;
+        if (ns > 0) st[i].ns = ns;
+        if (a->method_from_name(method, &st[i].method) != EC_OK ||
+            (gradient && a->gradient_from_name(gradient,
+                                               &st[i].gradient) != EC_OK) ||
+            (isa && a->isa_from_name(isa, &st[i].isa) != EC_OK)) {
+            fprintf(stderr, "ab: %s: unknown method %s, gradient %s or "
+                    "isa %s\n", a->path, method,
+                    gradient ? gradient : "(default)",
+                    isa ? isa : "(default)");
+            return 1;
+        }
+    }
     np = (size_t)size * (size_t)size;
     t[0] = (double *)malloc(sizeof(double) * (size_t)n_frames);
     t[1] = (double *)malloc(sizeof(double) * (size_t)n_frames);
@@ -238,28 +256,11 @@ int main(int argc, char **argv)
     for (f = -1; f < n_frames; f++) {
         const float *p = frames + 9 * (size_t)(f < 0 ? 0 : f);
         ec_camera cam;
-        ec_settings st[2];
         int first = f < 0 ? 0 : f % 2, j;
         memcpy(cam.eye, p, sizeof cam.eye);
         memcpy(cam.forward, p + 3, sizeof cam.forward);
         memcpy(cam.up, p + 6, sizeof cam.up);
         cam.fov_deg = 90.0f;
-        for (i = 0; i < 2; i++) {
-            api *a = &lib[i];
-            a->settings_init_size(&st[i], sizeof st[i]);
-            st[i].step = step;
-            if (ns > 0) st[i].ns = ns;
-            if (a->method_from_name(method, &st[i].method) != EC_OK ||
-                (gradient && a->gradient_from_name(gradient,
-                                                   &st[i].gradient) != EC_OK) ||
-                (isa && a->isa_from_name(isa, &st[i].isa) != EC_OK)) {
-                fprintf(stderr, "ab: %s: unknown method %s, gradient %s or "
-                        "isa %s\n", a->path, method,
-                        gradient ? gradient : "(default)",
-                        isa ? isa : "(default)");
-                return 1;
-            }
-        }
         for (j = 0; j < 2; j++) {
             i = (first + j) % 2;
             if (f < 0) (void)run(&lib[i], &cam, &st[i], 1);
