@@ -29,7 +29,9 @@
  * (ec__kern.sample, EC__BATCH consecutive samples of one ray a call).
  */
 #define _POSIX_C_SOURCE 200809L
-#include "render_internal.h"
+#include "frame.h"
+#include "volume.h"
+#include "tf.h"
 #include "ec_io.h"
 #include <math.h>
 #include <stdio.h>

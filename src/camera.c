@@ -6,8 +6,8 @@
  * d = normalize(f + px*r + py*u'), normalize dividing by sqrtf(dot).
  * tan(theta/2) is evaluated in double and rounded once to float.
  */
-#include "internal.h"
-#include "pool.h"
+#include "camera.h"
+#include "cpu.h"
 
 static int finite3(const float v[3])
 {

@@ -21,7 +21,12 @@
  * leaf blocks that straddle the TF's zero set (neither transparent nor
  * solid).
  */
-#include "render_internal.h"
+#include "classify.h"
+#include "ctx.h"
+#include "volume.h"
+#include "pyramid.h"
+#include "tf.h"
+#include "pool.h"
 
 static void range_index(const ec__tfmap *tf, float margin, float lo, float hi,
                         int32_t *m0, int32_t *m1)

@@ -6,7 +6,8 @@
 #ifndef EC_CLASSIFY_H
 #define EC_CLASSIFY_H
 
-#include "internal.h"
+#include "pyramid.h"
+#include "tf.h"
 
 /* Classification of the current TF, owned by the renderer.
  * Cell bits are stored block-major: the B^3 cells of leaf block b occupy

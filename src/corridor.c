@@ -4,7 +4,9 @@
  * leaf block grid, which gives the corridor length that the progressive
  * method passes on to later levels.
  */
-#include "render_internal.h"
+#include "frame.h"
+#include "classify.h"
+#include "pyramid.h"
 
 /* Where the ray enters the padded grid of cubes of edge `size` (cells),
  * cube q covering u in [q*size, (q+1)*size], q in [-1, dims]: on entry

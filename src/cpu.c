@@ -6,7 +6,7 @@
  * clock for the level statistics.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "render_internal.h"
+#include "cpu.h"
 #include <time.h>
 #if defined(__SSE__) || defined(__x86_64__)
 #include <xmmintrin.h>

@@ -8,7 +8,7 @@
  * alignment the renderer asks for).
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "ctx.h"
 
 uint32_t ec_version_number(void) { return EC_VERSION_NUMBER; }
 

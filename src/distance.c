@@ -24,7 +24,11 @@
  * the minimum of a forward and a backward one-sided envelope. The x and y
  * passes run per z slice, the z pass per y plane, over the renderer's pool.
  */
-#include "render_internal.h"
+#include "distance.h"
+#include "classify.h"
+#include "ctx.h"
+#include "pyramid.h"
+#include "pool.h"
 
 /* One-sided envelope of the n values f[0..n-1]:
  *     e(i) = min over j <= i of max(i - j, f(j)),

@@ -7,7 +7,9 @@
 #ifndef EC_FRAME_H
 #define EC_FRAME_H
 
-#include "internal.h"
+#include "tf.h"
+#include "camera.h"
+#include "shade.h"
 #include "classify.h"
 
 struct ec__frame;

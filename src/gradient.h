@@ -21,7 +21,7 @@
 #ifndef EC_GRADIENT_H
 #define EC_GRADIENT_H
 
-#include "internal.h"
+#include "volume.h"
 
 /* Trilinear interpolation of 8 corner values c[x + 2y + 4z] with the
  * fractions f (SPEC 1's lerps and order). */

@@ -20,8 +20,14 @@
  * any opacity output (EC__M_FIRST) a ray stops at its first non-empty
  * sample.
  */
-#include "render_internal.h"
+#include "frame.h"
 #include "gradient.h"
+#include "volume.h"
+#include "pyramid.h"
+#include "tf.h"
+#include "camera.h"
+#include "shade.h"
+#include "classify.h"
 
 /* ------------------------------------------------------------ shading */
 

@@ -1,7 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Worker pool (sched.c) and the rendering threads' FPU mode and clock
- * (cpu.c).
+ * Worker pool (sched.c).
  */
 #ifndef EC_POOL_H
 #define EC_POOL_H
@@ -17,10 +16,5 @@ ec_status ec__pool_create(const ec_ctx *ctx, int32_t n_threads,
  * pool's workers; returns when all are done. worker is in [0, n_threads). */
 void ec__pool_run(ec__pool *p, ec__job_fn fn, void *arg, int32_t n_items);
 void ec__pool_destroy(ec__pool *p);
-
-/* cpu.c: flush-to-zero / denormals-are-zero for the rendering threads. */
-uint32_t ec__fpu_enter(void);
-void ec__fpu_leave(uint32_t saved);
-double ec__now_ms(void);
 
 #endif /* EC_POOL_H */

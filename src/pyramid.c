@@ -10,7 +10,9 @@
  * to one root block. Built once per volume; the TF classification in
  * classify.c reads it.
  */
-#include "internal.h"
+#include "pyramid.h"
+#include "volume.h"
+#include "ctx.h"
 
 /* Min/max of the voxels [i0,i1]x[j0,j1]x[k0,k1] (inclusive). */
 static void voxel_range(const ec_volume *v, int32_t i0, int32_t i1, int32_t j0,

@@ -7,7 +7,9 @@
  * has no pthread symbols.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "render_internal.h"
+#include "pool.h"
+#include "ctx.h"
+#include "cpu.h"
 
 #if EC_THREADS
 #include <pthread.h>

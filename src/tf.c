@@ -3,7 +3,8 @@
  * Transfer functions (SPEC 2): the RGBA table, its construction from text
  * nodes, and the opacity correction for a sampling step.
  */
-#include "internal.h"
+#include "tf.h"
+#include "ctx.h"
 
 static int finite_f(float x) { return x == x && x - x == 0.0f; }
 

@@ -6,7 +6,8 @@
  * one keeps the caller's strides. Voxels are read through ec__voxel, which
  * converts to float exactly, so both layouts give the same samples.
  */
-#include "internal.h"
+#include "volume.h"
+#include "ctx.h"
 
 void ec_volume_desc_init_size(ec_volume_desc *desc, size_t size)
 {

@@ -15,7 +15,6 @@
 #include <string.h>
 
 #include "endocast.h"
-#include "internal.h"
 
 /* cmocka group fixtures: a libc ctx in *state. */
 static inline int setup_ctx(void **state)

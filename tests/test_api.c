@@ -9,6 +9,8 @@
  * leak, clean destruction) and proof that a frame allocates nothing.
  */
 #include "ec_test.h"
+#include "pyramid.h"
+#include "tf.h"
 
 /* ---------------------------------------------------------- error hook */
 

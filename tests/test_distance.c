@@ -7,7 +7,12 @@
  * in test_lossless; this checks the map itself, entry by entry.
  */
 #include "ec_test.h"
-#include "render_internal.h"
+#include "distance.h"
+#include "classify.h"
+#include "pool.h"
+#include "ctx.h"
+#include "pyramid.h"
+#include "tf.h"
 
 static uint64_t rs;
 static uint32_t rnd(void)

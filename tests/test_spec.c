@@ -8,6 +8,10 @@
  */
 #include "ec_test.h"
 #include "gradient.h"
+#include "volume.h"
+#include "tf.h"
+#include "camera.h"
+#include "shade.h"
 #include <float.h>
 
 /* ------------------------------------------------------------ helpers */

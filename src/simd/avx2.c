@@ -4,7 +4,7 @@
  * loads assembled into vectors. Built with -mavx2 only (no FMA), selected
  * at run time from CPUID.
  */
-#include "render_internal.h"
+#include "frame.h"
 
 #if EC_HAVE_SIMD
 #include <immintrin.h>

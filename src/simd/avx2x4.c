@@ -5,7 +5,7 @@
  * at most 4 samples to these (a ray's last shaded samples before early
  * termination are often that few). Built with -mavx2 only (no FMA).
  */
-#include "render_internal.h"
+#include "frame.h"
 
 #if EC_HAVE_SIMD
 #include <immintrin.h>

@@ -4,7 +4,8 @@
  * a volume. Only calls the kernels' accessors, so it is built without ISA
  * flags and in SIMD=0 builds too (then it always returns the scalar ones).
  */
-#include "render_internal.h"
+#include "frame.h"
+#include "volume.h"
 
 const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
 {

@@ -27,6 +27,12 @@
  * KSMALL(type) and VI_SRLV (per-lane logical right shift, AVX2).
  */
 
+#include "volume.h"
+#include "pyramid.h"
+#include "tf.h"
+#include "shade.h"
+#include "classify.h"
+#include "frame.h"
 #include "gradient.h"
 
 typedef struct kvec3 {

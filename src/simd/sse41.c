@@ -4,7 +4,7 @@
  * 32-bit load is done on its own and the arithmetic runs on vectors.
  * Built with -msse4.1 only (no FMA), selected at run time from CPUID.
  */
-#include "render_internal.h"
+#include "frame.h"
 
 #if EC_HAVE_SIMD
 #include "simd/vec128.h"
