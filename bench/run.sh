@@ -1,8 +1,10 @@
 #!/bin/sh
 # The benchmark suite behind `make bench` (never part of the tests):
 #   - bench_methods on the bronchus and colon phantoms at the paper's sizes
-#     (Table 3, Tables 1-2, instruction sets and threads) and on the real
-#     chest CT of ../shared/data when it is there (Table 3 and scaling);
+#     and on the tube phantom (the bronchus's grid, a lumen that bends out
+#     of sight): Table 3, Tables 1-2, instruction sets and threads; and on
+#     the real chest CT of ../shared/data when it is there (Table 3 and
+#     scaling);
 #   - roofline: the bare sampling rate of one core;
 #   - summary.py: bench/results/summary.md (and roofline_fraction.csv);
 #   - plot.py: PNG figures, when python3 has matplotlib (make bench-deps);
@@ -42,7 +44,7 @@ run() {
 }
 say() { echo "$@" | tee -a "$LOG"; }
 
-for n in bronchus colon; do
+for n in bronchus colon tube; do
     [ -f "$PH/$n.nrrd" ] || "$B/endocast-phantom" "$n" "$PH" || exit 1
 done
 
@@ -67,6 +69,9 @@ run "$B/bench/bench_methods" "$PH/bronchus.nrrd" "$PH/bronchus.path" "$PH/bronch
 say "== colon phantom (paper: 512x512x127, 0.553x0.553x1.0 mm)"
 run "$B/bench/bench_methods" "$PH/colon.nrrd" "$PH/colon.path" "$PH/colon.tf" \
     --scene colon --step 0.2765 $COMMON
+say "== tube phantom (256x256x283, 0.703x0.703x1.0 mm, a coiled, bending lumen)"
+run "$B/bench/bench_methods" "$PH/tube.nrrd" "$PH/tube.path" "$PH/tube.tf" \
+    --scene tube --step 0.3515 $COMMON
 CT=$DATA/chest_ct_512x512x141.nrrd
 ROOF_CT=
 if [ -f "$CT" ]; then
@@ -81,7 +86,8 @@ say "== sampling roofline"
 run "$B/bench/roofline" --csv "$OUT/roofline.csv" --tf bench/chest_ct.tf \
     --msamples $RFM --reps $RFR \
     --volume bronchus "$PH/bronchus.nrrd" "$PH/bronchus.tf" \
-    --volume colon "$PH/colon.nrrd" "$PH/colon.tf" $ROOF_CT
+    --volume colon "$PH/colon.nrrd" "$PH/colon.tf" \
+    --volume tube "$PH/tube.nrrd" "$PH/tube.tf" $ROOF_CT
 echo "load_end,$(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/machine.csv"
 echo "wall_s,$(( $(date +%s) - t0 ))" >> "$OUT/machine.csv"
 

@@ -25,7 +25,7 @@ PAPER_T3 = {  # method: (ms, ratio to ideal); colon brute ms is not legible
               "distance": (1027, 2.81), "block": (1552, 4.25),
               "progressive_paper": (431, 1.18)},
 }
-SCENE_ORDER = ["bronchus", "colon", "chest_ct"]
+SCENE_ORDER = ["bronchus", "colon", "tube", "chest_ct"]
 
 
 def read(d, name):

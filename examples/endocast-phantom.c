@@ -15,15 +15,25 @@
  *             distended colon: a winding tube 20-30 mm across with a 2 mm
  *             wall and haustral folds every 8-12 mm, in soft tissue whose
  *             value drifts slowly between +20 and +60 HU.
+ *   tube      256 x 256 x 283 voxels, 0.703 x 0.703 x 1.0 mm, int16 HU (the
+ *             bronchus's grid). One winding tube of air, 31 mm (44 voxels)
+ *             across, with a 3 mm soft-tissue wall (+40 HU) in fat (-100
+ *             HU), that coils up through the volume: its centreline turns
+ *             by 60-75 degrees over 50 mm of its length and by 90-100 over
+ *             80 mm, so that the ray straight ahead from an eye on the
+ *             centreline meets the wall about 40-55 mm away and the lumen
+ *             bends out of sight beside it: a scene where start distances
+ *             taken from neighbouring rays stop short of the wall.
  *
- * Both have partial-volume edges about one voxel wide (whatever the
+ * All have partial-volume edges about one voxel wide (whatever the
  * surface's orientation in the anisotropic grid) and mild Gaussian noise
- * (sigma 15 HU), and are fully determined by --seed. Next to each
- * volume go a 40-camera fly-through along the centreline (NAME.path) and a
- * transfer function that shows the wall from inside (NAME.tf); every eye of
- * the path is checked to lie in air, a few mm away from the wall.
+ * (sigma 15 HU, 12 HU on the tube), and are fully determined by --seed.
+ * Next to each volume go a 40-camera fly-through along the centreline
+ * (NAME.path) and a transfer function that shows the wall from inside
+ * (NAME.tf); every eye of the path is checked to lie in air, a few mm away
+ * from the wall.
  *
- * Usage: endocast-phantom bronchus|colon OUTDIR [--seed N] [--small]
+ * Usage: endocast-phantom bronchus|colon|tube OUTDIR [--seed N] [--small]
  * --small halves the resolution on every axis (doubled spacing, same
  * anatomy in mm) for fast tests.
  *
@@ -57,6 +67,7 @@
 #define HU_LUNG (-850.0)
 #define HU_SOFT 40.0
 #define HU_WALL 40.0
+#define HU_FAT (-100.0)
 #define HU_MIN (-1024.0)
 #define HU_MAX 3071.0
 #define NOISE_SIGMA 15.0
@@ -472,13 +483,13 @@ static double gauss_next(gauss *gs)
     return m * cos(2.0 * PI * u2);
 }
 
-/* The CT value of a voxel: its noiseless value plus noise, rounded and
- * clamped to the CT range. Called in voxel order, so the noise sequence
- * depends on the seed only. */
-static int16_t ct_value(gauss *gs, double value)
+/* The CT value of a voxel: its noiseless value plus noise of standard
+ * deviation sigma, rounded and clamped to the CT range. Called in voxel
+ * order, so the noise sequence depends on the seed only. */
+static int16_t ct_value(gauss *gs, double value, double sigma)
 {
     return (int16_t)floor(
-        clampd(value + NOISE_SIGMA * gauss_next(gs), HU_MIN, HU_MAX) + 0.5);
+        clampd(value + sigma * gauss_next(gs), HU_MIN, HU_MAX) + 0.5);
 }
 
 /* Voxel value from the fractions of lumen air and of lumen-or-wall in the
@@ -1008,7 +1019,8 @@ static int make_bronchus(phantom *ph, uint64_t seed, int small)
                 }
                 bg = HU_AIR * (1.0 - body) +
                      body * (HU_SOFT * (1.0 - lung_f) + HU_LUNG * lung_f);
-                g->hu[idx] = ct_value(&noise, mix_tube(g, idx, bg));
+                g->hu[idx] =
+                    ct_value(&noise, mix_tube(g, idx, bg), NOISE_SIGMA);
             }
         }
     }
@@ -1081,6 +1093,83 @@ static vec3 bspline(vec3 p0, vec3 p1, vec3 p2, vec3 p3, double u)
                  v_add(v_scale(p2, b2), v_scale(p3, b3)));
 }
 
+/* Dense samples of the uniform cubic B-spline of the control polygon
+ * ctrl[0 .. nctrl + 4), whose first and last points are tripled so that the
+ * curve starts and ends on them: `sub` samples a span, with the arc length
+ * (mm) at each. Returns the number of samples, 0 when out of memory. */
+static size_t bspline_curve(const vec3 *ctrl, size_t nctrl, size_t sub,
+                            vec3 **out_curve, double **out_arc)
+{
+    size_t n = (nctrl + 1) * sub + 1, q;
+    vec3 *curve = malloc(n * sizeof *curve);
+    double *arc = malloc(n * sizeof *arc);
+    if (curve == NULL || arc == NULL) {
+        free(curve);
+        free(arc);
+        return 0;
+    }
+    for (q = 0; q < n; q++) {
+        size_t span = q / sub;
+        double u = (double)(q % sub) / (double)sub;
+        if (span > nctrl) {
+            span = nctrl;
+            u = 1.0;
+        }
+        curve[q] = bspline(ctrl[span], ctrl[span + 1], ctrl[span + 2],
+                           ctrl[span + 3], u);
+        arc[q] = q ? arc[q - 1] + v_len(v_sub(curve[q], curve[q - 1])) : 0.0;
+    }
+    *out_curve = curve;
+    *out_arc = arc;
+    return n;
+}
+
+/* Centreline nodes evenly spaced by arc length along a dense curve, at most
+ * `ds` mm apart: centre and arc length set, the rest zero. NULL when out of
+ * memory. */
+static tube_node *curve_nodes(const vec3 *curve, const double *arc,
+                              size_t ncurve, double ds, size_t *out_n)
+{
+    double length = arc[ncurve - 1];
+    size_t n = (size_t)ceil(length / ds) + 1, q, seg = 0;
+    tube_node *nodes = calloc(n, sizeof *nodes);
+    if (nodes == NULL)
+        return NULL;
+    for (q = 0; q < n; q++) {
+        double s = length * (double)q / (double)(n - 1), f;
+        while (seg + 2 < ncurve && arc[seg + 1] < s)
+            seg++;
+        f = clampd((s - arc[seg]) / (arc[seg + 1] - arc[seg]), 0.0, 1.0);
+        nodes[q].c = v_lerp(curve[seg], curve[seg + 1], f);
+        nodes[q].s = s;
+    }
+    *out_n = n;
+    return nodes;
+}
+
+/* The fly-through of a single tube: PATH_CAMERAS cameras along its dense
+ * centreline from `margin` mm of arc length after its start to `margin` mm
+ * before its end, up carried from up0, and each eye's signed distance to
+ * the lumen surface of the tube's npieces pieces. */
+static int tube_path(phantom *ph, const vec3 *curve, const double *arc,
+                     size_t ncurve, double margin, vec3 up0,
+                     const piece *pieces, size_t npieces)
+{
+    double length = arc[ncurve - 1];
+    size_t first = 0, last = ncurve - 1;
+    int32_t c;
+    while (first < ncurve && arc[first] < margin)
+        first++;
+    while (last > first && arc[last] > length - margin)
+        last--;
+    if (path_cameras(curve + first, last - first + 1, up0, ph->cams,
+                     PATH_CAMERAS) != 0)
+        return -1;
+    for (c = 0; c < PATH_CAMERAS; c++)
+        ph->clear[c] = pieces_lumen_distance(pieces, npieces, ph->cams[c].eye);
+    return 0;
+}
+
 static int make_colon(phantom *ph, uint64_t seed, int small)
 {
     enum { NCTRL = sizeof colon_ctrl / sizeof colon_ctrl[0] };
@@ -1095,7 +1184,7 @@ static int make_colon(phantom *ph, uint64_t seed, int small)
     fold_model fm;
     gauss noise;
     double length, ph1, ph2, tph[4];
-    size_t ncurve = 0, nnodes, q, seg;
+    size_t ncurve, nnodes = 0, q;
     int32_t i, j, k, c;
     float *tab_x = NULL, *tab_y = NULL, *tab_z = NULL, *tab_x2 = NULL;
     int rc = -1;
@@ -1113,41 +1202,21 @@ static int make_colon(phantom *ph, uint64_t seed, int small)
     ctrl[0] = ctrl[1] = ctrl[2];
     ctrl[NCTRL + 3] = ctrl[NCTRL + 2] = ctrl[NCTRL + 1];
 
-    ncurve = (size_t)(NCTRL + 1) * SUB + 1;
-    curve = malloc(ncurve * sizeof *curve);
-    arc = malloc(ncurve * sizeof *arc);
-    if (curve == NULL || arc == NULL)
+    ncurve = bspline_curve(ctrl, NCTRL, SUB, &curve, &arc);
+    if (ncurve == 0)
         goto done;
-    for (q = 0; q < ncurve; q++) {
-        size_t span = q / SUB;
-        double u = (double)(q % SUB) / SUB;
-        if (span > NCTRL) {
-            span = NCTRL;
-            u = 1.0;
-        }
-        curve[q] = bspline(ctrl[span], ctrl[span + 1], ctrl[span + 2],
-                           ctrl[span + 3], u);
-        arc[q] = q ? arc[q - 1] + v_len(v_sub(curve[q], curve[q - 1])) : 0.0;
-    }
     length = arc[ncurve - 1];
 
     /* Centreline nodes every COLON_PIECE mm with a rotation-minimizing
      * frame; the lumen radius drifts as two slow sines around 12.5 mm
      * (20-30 mm across). */
-    nnodes = (size_t)ceil(length / COLON_PIECE) + 1;
-    nodes = malloc(nnodes * sizeof *nodes);
+    nodes = curve_nodes(curve, arc, ncurve, COLON_PIECE, &nnodes);
     if (nodes == NULL)
         goto done;
     ph1 = rng_range(&r, 0, 2 * PI);
     ph2 = rng_range(&r, 0, 2 * PI);
-    seg = 0;
     for (q = 0; q < nnodes; q++) {
-        double s = length * (double)q / (double)(nnodes - 1), f;
-        while (seg + 2 < ncurve && arc[seg + 1] < s)
-            seg++;
-        f = clampd((s - arc[seg]) / (arc[seg + 1] - arc[seg]), 0.0, 1.0);
-        nodes[q].c = v_lerp(curve[seg], curve[seg + 1], f);
-        nodes[q].s = s;
+        double s = nodes[q].s;
         nodes[q].r = COLON_R_MEAN + 1.5 * sin(2 * PI * s / 173.0 + ph1) +
                      0.9 * sin(2 * PI * s / 61.0 + ph2);
         nodes[q].w = COLON_WALL;
@@ -1219,25 +1288,16 @@ static int make_colon(phantom *ph, uint64_t seed, int small)
                 size_t idx = row + (size_t)i;
                 double bg = HU_SOFT + 12.0 * tab_x[i] * tab_y[j] +
                             8.0 * tab_x2[i] * tab_z[k];
-                g->hu[idx] = ct_value(&noise, mix_tube(g, idx, bg));
+                g->hu[idx] = ct_value(&noise, mix_tube(g, idx, bg),
+                                      NOISE_SIGMA);
             }
         }
     }
 
     /* Fly-through along the whole centreline, 25 mm in from either end. */
-    {
-        size_t first = 0, last = ncurve - 1;
-        while (first < ncurve && arc[first] < 25.0)
-            first++;
-        while (last > first && arc[last] > length - 25.0)
-            last--;
-        if (path_cameras(curve + first, last - first + 1, v3(0, 0, 1),
-                         ph->cams, PATH_CAMERAS) != 0)
-            goto done;
-        for (c = 0; c < PATH_CAMERAS; c++)
-            ph->clear[c] = pieces_lumen_distance(pieces, nnodes - 1,
-                                                 ph->cams[c].eye);
-    }
+    if (tube_path(ph, curve, arc, ncurve, 25.0, v3(0, 0, 1), pieces,
+                  nnodes - 1) != 0)
+        goto done;
     rc = 0;
 done:
     free(pieces);
@@ -1246,6 +1306,97 @@ done:
     free(tab_y);
     free(tab_z);
     free(fm.height);
+    free(nodes);
+    free(arc);
+    free(curve);
+    return rc;
+}
+
+/* ------------------------------------------------------------------- tube */
+
+#define TUBE_R 15.5          /* lumen radius: 22 voxels of 0.703 mm */
+#define TUBE_WALL 3.0
+#define TUBE_PIECE 2.0       /* mm of centreline per rasterized piece */
+#define TUBE_NOISE_SIGMA 12.0
+
+/* Control polygon of the centreline (mm in the full-size volume, 179.3 x
+ * 179.3 x 282 mm): a coil that rises from near the bottom face to near the
+ * top one, circling the volume's axis one and a half times, about 460 mm
+ * long. It turns by 60-75 degrees over 50 mm of arc and by 90-100 over 80
+ * mm; its radius of curvature stays above 25 mm, more than the tube's
+ * outer radius of 18.5 mm, so the inside of a bend has no crease. Inside
+ * the convex hull of the jittered control points, the centreline stays at
+ * least 31 mm from the side faces and 21 mm from the bottom and top ones,
+ * and turns of the coil that are not neighbours along the curve stay more
+ * than 60 mm apart (centre to centre). */
+static const double tube_ctrl[][3] = {
+    {100, 60, 24},  {60, 60, 45},   {35, 110, 75},  {55, 145, 110},
+    {110, 130, 135}, {145, 80, 160}, {125, 35, 190}, {70, 45, 215},
+    {50, 100, 240}, {80, 120, 258},
+};
+
+static int make_tube(phantom *ph, uint64_t seed, int small)
+{
+    enum { NCTRL = sizeof tube_ctrl / sizeof tube_ctrl[0] };
+    enum { SUB = 400 };  /* curve samples per control span */
+    grid *g = &ph->g;
+    rng r = rng_make(seed, 4);
+    vec3 ctrl[NCTRL + 4];
+    vec3 *curve = NULL;
+    double *arc = NULL;
+    tube_node *nodes = NULL;
+    piece *pieces = NULL;
+    gauss noise;
+    size_t ncurve, nnodes = 0, q, idx;
+    int32_t c;
+    int rc = -1;
+
+    if (grid_init(g, 256, 256, 283, 0.703, 0.703, 1.0, small) != 0)
+        goto done;
+
+    /* Control points jittered by up to 3 mm, the ends tripled. */
+    for (c = 0; c < NCTRL; c++) {
+        double jx = rng_range(&r, -3, 3);
+        double jy = rng_range(&r, -3, 3);
+        double jz = rng_range(&r, -3, 3);
+        ctrl[c + 2] = v3(tube_ctrl[c][0] + jx, tube_ctrl[c][1] + jy,
+                         tube_ctrl[c][2] + jz);
+    }
+    ctrl[0] = ctrl[1] = ctrl[2];
+    ctrl[NCTRL + 3] = ctrl[NCTRL + 2] = ctrl[NCTRL + 1];
+    ncurve = bspline_curve(ctrl, NCTRL, SUB, &curve, &arc);
+    if (ncurve == 0)
+        goto done;
+
+    /* One radius and wall all along; the end pieces' rounded ends close the
+     * tube inside the volume. */
+    nodes = curve_nodes(curve, arc, ncurve, TUBE_PIECE, &nnodes);
+    pieces = nodes != NULL ? malloc((nnodes - 1) * sizeof *pieces) : NULL;
+    if (pieces == NULL)
+        goto done;
+    for (q = 0; q < nnodes; q++) {
+        nodes[q].r = TUBE_R;
+        nodes[q].w = TUBE_WALL;
+    }
+    for (q = 0; q + 1 < nnodes; q++) {
+        piece_init(&pieces[q], &nodes[q], &nodes[q + 1], NULL);
+        raster_piece(g, &pieces[q]);
+    }
+
+    /* Fat around the wall. */
+    memset(&noise, 0, sizeof noise);
+    noise.r = rng_make(seed, 7);
+    for (idx = 0; idx < g->count; idx++)
+        g->hu[idx] = ct_value(&noise, mix_tube(g, idx, HU_FAT),
+                              TUBE_NOISE_SIGMA);
+
+    /* Fly-through along the whole centreline, 25 mm in from either end. */
+    if (tube_path(ph, curve, arc, ncurve, 25.0, v3(0, -1, 0), pieces,
+                  nnodes - 1) != 0)
+        goto done;
+    rc = 0;
+done:
+    free(pieces);
     free(nodes);
     free(arc);
     free(curve);
@@ -1387,6 +1538,15 @@ static const double tf_colon[][5] = {
     {300, 0.98, 0.82, 0.74, 0.95},
     {3071, 1, 1, 1, 1},
 };
+static const double tf_tube[][5] = {
+    {-1024, 0, 0, 0, 0},
+    {-600, 0.93, 0.60, 0.60, 0},
+    {-350, 0.93, 0.60, 0.60, 0.12},
+    {-150, 0.93, 0.60, 0.60, 0.5},
+    {40, 0.93, 0.60, 0.60, 0.85},
+    {300, 0.97, 0.80, 0.78, 0.95},
+    {3071, 1, 1, 1, 1},
+};
 
 static int write_tf(const char *path, const char *name,
                     const double (*nodes)[5], int32_t n)
@@ -1483,14 +1643,36 @@ static double now_seconds(void)
 #endif
 }
 
+/* The phantoms by name, with their builder and transfer function. */
+typedef struct phantom_kind {
+    const char *name;
+    int (*make)(phantom *ph, uint64_t seed, int small);
+    const double (*tf)[5];
+    int32_t tf_nodes;
+} phantom_kind;
+
+#define TF_NODES(t) ((int32_t)(sizeof(t) / sizeof((t)[0])))
+
+static const phantom_kind kinds[] = {
+    {"bronchus", make_bronchus, tf_bronchus, TF_NODES(tf_bronchus)},
+    {"colon", make_colon, tf_colon, TF_NODES(tf_colon)},
+    {"tube", make_tube, tf_tube, TF_NODES(tf_tube)},
+};
+
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: endocast-phantom bronchus|colon OUTDIR [--seed N] "
+            "usage: endocast-phantom bronchus|colon|tube OUTDIR [--seed N] "
             "[--small]\n"
             "  writes OUTDIR/NAME.nrrd (int16 HU volume), OUTDIR/NAME.path\n"
             "  (40-camera fly-through) and OUTDIR/NAME.tf (transfer "
             "function)\n"
+            "  bronchus   256x256x283, 0.703x0.703x1.0 mm: an airway tree\n"
+            "  colon      512x512x127, 0.553x0.553x1.0 mm: a colon with "
+            "folds\n"
+            "  tube       256x256x283, 0.703x0.703x1.0 mm: a coiled tube "
+            "whose\n"
+            "             lumen turns by 60-75 degrees over 50 mm\n"
             "  --seed N   noise and anatomy variation (default 1)\n"
             "  --small    half resolution on every axis, doubled spacing\n");
 }
@@ -1512,8 +1694,10 @@ static int parse_seed(const char *s, uint64_t *out)
 int main(int argc, char **argv)
 {
     const char *name = NULL, *outdir = NULL;
+    const phantom_kind *kind = NULL;
     uint64_t seed = 1;
     int small = 0, a, rc = 1, bad;
+    size_t q;
     char *vol_path = NULL, *path_path = NULL, *tf_path = NULL;
     phantom *ph = NULL;
     double t0 = now_seconds();
@@ -1552,9 +1736,12 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-    if (strcmp(name, "bronchus") != 0 && strcmp(name, "colon") != 0) {
-        fprintf(stderr, "endocast-phantom: unknown phantom '%s' (bronchus or "
-                        "colon)\n", name);
+    for (q = 0; q < sizeof kinds / sizeof kinds[0]; q++)
+        if (strcmp(name, kinds[q].name) == 0)
+            kind = &kinds[q];
+    if (kind == NULL) {
+        fprintf(stderr, "endocast-phantom: unknown phantom '%s' (bronchus, "
+                        "colon or tube)\n", name);
         usage(stderr);
         return 2;
     }
@@ -1571,8 +1758,7 @@ int main(int argc, char **argv)
         goto done;
     }
 
-    if ((strcmp(name, "bronchus") == 0 ? make_bronchus(ph, seed, small)
-                                       : make_colon(ph, seed, small)) != 0) {
+    if (kind->make(ph, seed, small) != 0) {
         fprintf(stderr, "endocast-phantom: cannot build the %s phantom (out "
                         "of memory?)\n", name);
         goto done;
@@ -1585,11 +1771,7 @@ int main(int argc, char **argv)
     if (write_nrrd(vol_path, &ph->g) != 0 ||
         write_path(path_path, name, seed, ph->cams, PATH_CAMERAS) != 0)
         goto done;
-    if (strcmp(name, "bronchus") == 0
-            ? write_tf(tf_path, name, tf_bronchus,
-                       (int32_t)(sizeof tf_bronchus / sizeof tf_bronchus[0]))
-            : write_tf(tf_path, name, tf_colon,
-                       (int32_t)(sizeof tf_colon / sizeof tf_colon[0])))
+    if (write_tf(tf_path, name, kind->tf, kind->tf_nodes) != 0)
         goto done;
 
     printf("endocast-phantom: %s %dx%dx%d int16, spacing %gx%gx%g mm, seed "

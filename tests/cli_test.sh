@@ -6,8 +6,11 @@
 # temporary directory and checks: PNG and EXR output, a 3-frame fly-through
 # with --stats (JSON shape), per-level images, that progressive and brute
 # force write identical images (cmp, and --compare), that the distance
-# method runs and reports its map, and that bad input
-# gives a non-zero exit with a message on stderr instead of a crash.
+# method runs and reports its map, that a small tube phantom is written
+# (three files, the same for the same seed) and renders the same with
+# progressive and brute force, and that bad input (to endocast-render and
+# endocast-phantom) gives a non-zero exit with a message on stderr instead
+# of a crash.
 # Prints "cli: N passed, M failed" and exits non-zero if any test failed.
 
 B=${1:-build}
@@ -219,6 +222,92 @@ if run "--compare brute" "$R" $BASE --path "$PATHF" --frames 2 \
         bad "--compare summary: $(cat "$T/out")"
     fi
 fi
+
+# --- tube phantom ---------------------------------------------------------
+# A small tube: its three files, 40 cameras clear of the wall (no warning),
+# the same files for the same seed and another volume for another seed,
+# and progressive == brute force on its bending lumen.
+TD="$T/tube"
+if run "endocast-phantom tube --small" "$P" tube "$TD" --small --seed 3; then
+    for f in "$TD/tube.nrrd" "$TD/tube.path" "$TD/tube.tf"; do
+        if [ -s "$f" ]; then ok "tube file ${f##*/}"; else bad "tube file ${f##*/} missing"; fi
+    done
+    if [ -s "$T/err" ]; then bad "tube phantom warned on stderr"; else ok "tube cameras clear"; fi
+    grep -q '^sizes: 128 128 142$' "$TD/tube.nrrd" &&
+        grep -q '^type: short$' "$TD/tube.nrrd" && ok "tube NRRD header" ||
+        bad "tube NRRD header: $(awk '/^$/ { exit } { print }' "$TD/tube.nrrd" | tr '\n' ' ')"
+    n=$(awk '{ sub(/#.*/, "") } NF == 9 { n++ } END { print n + 0 }' "$TD/tube.path")
+    if [ "$n" -eq 40 ]; then ok "tube path: 40 cameras"; else bad "tube path: $n cameras"; fi
+    if run "tube, same seed" "$P" tube "$TD/again" --small --seed 3 &&
+        run "tube, another seed" "$P" tube "$TD/other" --small --seed 4; then
+        if cmp -s "$TD/tube.nrrd" "$TD/again/tube.nrrd" &&
+            cmp -s "$TD/tube.path" "$TD/again/tube.path"; then
+            ok "tube: same seed, same files"
+        else
+            bad "tube: the same seed gave other files"
+        fi
+        if cmp -s "$TD/tube.nrrd" "$TD/other/tube.nrrd"; then
+            bad "tube: another seed gave the same volume"
+        else
+            ok "tube: another seed, another volume"
+        fi
+    fi
+    TB="--volume $TD/tube.nrrd --tf $TD/tube.tf --size 48x40"
+    # shellcheck disable=SC2086
+    if run "tube --compare brute" "$R" $TB --path "$TD/tube.path" --frames 4 \
+        --compare brute; then
+        grep -q 'images identical: yes$' "$T/out" ||
+            bad "tube: progressive != brute: $(cat "$T/out")"
+    fi
+    tcam=$(awk -v want=20 '
+        { sub(/#.*/, "") }
+        NF == 9 { if (n++ == want) {
+            printf "--eye %s,%s,%s --dir %s,%s,%s --up %s,%s,%s\n",
+                   $1, $2, $3, $4, $5, $6, $7, $8, $9; exit } }' "$TD/tube.path")
+    # shellcheck disable=SC2086
+    run "tube frame" "$R" $TB $tcam --out "$T/tube_p.png" &&
+        run "tube brute frame" "$R" $TB $tcam --method brute --out "$T/tube_b.png" && {
+        if cmp -s "$T/tube_p.png" "$T/tube_b.png"; then
+            ok "tube: progressive == brute (cmp)"
+        else
+            bad "tube: progressive and brute PNGs differ"
+        fi
+    }
+fi
+
+# phantom_fails NAME CMD...: endocast-phantom must exit with 2 (usage) and
+# print its usage and an "endocast-phantom: ..." message on stderr.
+phantom_fails() {
+    name=$1
+    shift
+    "$@" >"$T/out" 2>"$T/err"
+    rc=$?
+    if [ "$rc" -ne 2 ]; then
+        bad "$name: exit $rc, expected 2"
+    elif ! grep -q '^endocast-phantom: ' "$T/err" ||
+        ! grep -q '^usage: endocast-phantom ' "$T/err"; then
+        bad "$name: no message and usage on stderr"
+    else
+        ok "$name"
+    fi
+}
+if run "endocast-phantom --help" "$P" --help; then
+    grep -q 'bronchus|colon|tube' "$T/out" || bad "endocast-phantom --help: no tube"
+fi
+phantom_fails "phantom: unknown name" "$P" tubes "$T/bad"
+phantom_fails "phantom: --seed x" "$P" tube "$T/bad" --seed x
+phantom_fails "phantom: --seed -1" "$P" tube "$T/bad" --seed -1
+phantom_fails "phantom: --seed without value" "$P" tube "$T/bad" --seed
+phantom_fails "phantom: unknown option" "$P" tube "$T/bad" --big
+phantom_fails "phantom: stray argument" "$P" tube "$T/bad" extra
+"$P" tube >"$T/out" 2>"$T/err"
+rc=$?
+if [ "$rc" -eq 2 ] && grep -q '^usage: endocast-phantom ' "$T/err"; then
+    ok "phantom: no OUTDIR"
+else
+    bad "phantom: no OUTDIR: exit $rc"
+fi
+[ ! -e "$T/bad" ] || bad "phantom: a refused command created its OUTDIR"
 
 # --- speed/accuracy settings -------------------------------------------
 # shellcheck disable=SC2086
