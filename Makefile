@@ -1,6 +1,8 @@
 # endocast build. GNU make.
-#   make                 static + shared library, tools
-#   make check           build and run the cmocka test suite
+#   make                 static + shared library, the installed tools (tools/)
+#                        and the example programs (examples/, in $(O)/examples)
+#   make check           build and run the cmocka test suite, the CLI tests,
+#                        the examples and the Python binding's tests
 #   make sanitize        the test suite under ASan+UBSan (best ISA, then
 #                        SSE4.1 as the best), then TSan
 #   make valgrind        memcheck over the CLI and two test binaries
@@ -140,17 +142,19 @@ SHARED := $(O)/libendocast.so.$(VERSION)
 SONAME := libendocast.so.$(MAJOR)
 
 TOOLS := $(O)/endocast-render $(O)/endocast-phantom
+EXAMPLE_SRC := $(wildcard examples/*.c)
+EXAMPLES := $(EXAMPLE_SRC:examples/%.c=$(O)/examples/%)
 TEST_SRC := $(wildcard tests/test_*.c)
 TESTS := $(TEST_SRC:tests/%.c=$(O)/tests/%)
 BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline $(O)/bench/ab
 
-.PHONY: all lib examples check check-python sanitize check-asan check-ubsan check-tsan \
+.PHONY: all lib tools examples check check-python sanitize check-asan check-ubsan check-tsan \
         gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
         demo bench bench-deps split trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
 
-all: features lib examples
+all: features lib tools examples
 
 lib: $(STATIC) $(SHARED)
 
@@ -215,15 +219,26 @@ $(SHARED): $(PIC_OBJ) src/endocast.map
 	ln -sf libendocast.so.$(VERSION) $(O)/$(SONAME)
 	ln -sf $(SONAME) $(O)/libendocast.so
 
-examples: $(TOOLS)
+tools: $(TOOLS)
 
-$(O)/endocast-render: examples/endocast-render.c $(STATIC)
+# The installed command-line tools (tools/, into $(O)).
+$(O)/endocast-render: tools/endocast-render.c $(STATIC)
 	@mkdir -p $(O)
 	$(CC) $(ALL_CFLAGS) -o $@ $< $(STATIC) $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
 
-$(O)/endocast-phantom: examples/endocast-phantom.c $(STATIC)
+$(O)/endocast-phantom: tools/endocast-phantom.c $(STATIC)
 	@mkdir -p $(O)
 	$(CC) $(ALL_CFLAGS) -o $@ $< $(STATIC) $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
+
+# Example programs a user copies from (examples/NAME.c into
+# $(O)/examples/NAME), built as an outside program would be: the public
+# headers only, without -Isrc or EC_BUILD. make check runs each.
+examples: $(EXAMPLES)
+
+$(O)/examples/%: examples/%.c include/endocast.h include/ec_io.h $(STATIC)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(OPT) -Iinclude $(CFLAGS) -o $@ $< \
+	    $(STATIC) $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
 
 # Tests link the static library so that they can reach internal functions.
 $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
@@ -236,13 +251,15 @@ $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
 CHECK_SHARED := $(if $(filter 1,$(SKIP_CTYPES)),,$(SHARED))
 # bench/ab (two shared-library builds in one process) with the shared library
 CHECK_AB := $(if $(CHECK_SHARED),$(O)/bench/ab,)
-check: features $(TESTS) $(TOOLS) $(CHECK_SHARED) $(CHECK_AB)
+check: features $(TESTS) $(TOOLS) $(EXAMPLES) $(CHECK_SHARED) $(CHECK_AB)
 ifneq ($(HAVE_CMOCKA),1)
 	@echo "cmocka not found: apt-get install libcmocka-dev (or: make deps)"; exit 1
 endif
 	@fail=0; for t in $(TESTS); do \
 	    echo "== $$t"; EC_TOOLS=$(O) $$t || fail=1; done; \
 	    sh tests/cli_test.sh $(O) || fail=1; \
+	    for e in $(EXAMPLES); do \
+	        echo "== $$e"; $$e || { echo "FAIL: $$e" >&2; fail=1; }; done; \
 	    if [ "$(SKIP_CTYPES)" = 1 ]; then echo "ctypes: skipped in this build"; \
 	    elif command -v python3 >/dev/null 2>&1; then \
 	        python3 examples/endocast_ctypes.py $(O)/$(SONAME) || fail=1; \

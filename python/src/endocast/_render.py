@@ -14,7 +14,7 @@ from ._endocast import lib
 #: Table size of a transfer function built from nodes, as the CLI's.
 CLI_TF_ENTRIES = 4096
 
-#: The CLI's settings defaults (examples/endocast-render.c options_init).
+#: The CLI's settings defaults (tools/endocast-render.c options_init).
 CLI_DEFAULTS = {
     "ns": 4,
     "ert_eps": 1.0 / 256.0,
