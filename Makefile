@@ -15,6 +15,8 @@
 #   make bench-vtk       peer benchmark against VTK's CPU ray caster
 #   make split           where a frame's time goes, per method (a few
 #                        minutes): bench/results/split.{csv,md}
+#   make count           instructions a ray (callgrind) of the default,
+#                        brute and brute field; fails above COUNT_MAX
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 WITH_DICOM=0/1
@@ -122,7 +124,7 @@ endif
 # src/simd/dispatch.c only selects kernels: built in every build, without
 # ISA flags.
 CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
-            src/classify.c src/distance.c src/march.c src/corridor.c \
+            src/classify.c src/distance.c src/march.c src/corridor.c src/startbuf.c \
             src/render.c src/sched.c src/cpu.c src/simd/dispatch.c \
             $(SIMD_SRC)
 IO_SRC := src/io/png.c src/io/exr.c src/io/nrrd.c src/io/text.c src/io/path.c
@@ -151,7 +153,7 @@ BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline $(O)/bench/ab
 
 .PHONY: all lib tools examples check check-python sanitize check-asan check-ubsan check-tsan \
         gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
-        demo bench bench-deps split trade trade-deps deps install install-pc install-static install-shared \
+        demo bench bench-deps split count trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
 
 all: features lib tools examples
@@ -422,6 +424,11 @@ trade-deps: bench-deps
 
 split: $(TOOLS)
 	python3 bench/split.py $(O) $(SPLIT_ARGS)
+
+# Instructions a ray of the default, brute force and brute force with the
+# field gradient (callgrind, bench/count.sh); fails above COUNT_MAX (2600).
+count: $(TOOLS)
+	sh bench/count.sh $(O)
 
 bench-deps:
 	@if python3 -c "import matplotlib" >/dev/null 2>&1 || \

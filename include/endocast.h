@@ -504,7 +504,10 @@ typedef int32_t (*ec_level_fn)(void *user, const ec_level_info *info);
 
 /* Creates a renderer for a pyramid (which must outlive it) and an image
  * size. Allocates every per-image buffer, classification bit array and
- * the distance map (EC_DISTANCE in the mask) here, and starts desc->n_threads - 1 worker threads that live until destroy. */
+ * the distance map (EC_DISTANCE in the mask) here, and starts desc->n_threads - 1 worker threads that live until destroy.
+ * With EC_PROGRESSIVE in the mask this includes its start buffer: 20
+ * bytes a pixel and 5 bytes per 8x8 pixel tile, plus one bit per leaf
+ * block with the cell bits (docs/ALGORITHM.md section 4a). */
 EC_API ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                                   const ec_render_desc *desc,
                                   ec_render **out);

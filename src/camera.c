@@ -107,13 +107,19 @@ ec_status ec__camera_setup(ec__camera *c, const ec_camera *cam, int32_t w,
     return EC_OK;
 }
 
-void ec__camera_dir(const ec__camera *c, int32_t x, int32_t y, float d[3])
+void ec__camera_v(const ec__camera *c, int32_t x, int32_t y, float v[3])
 {
     float px = (2.0f * ((float)x + 0.5f) / (float)c->w - 1.0f) * c->t * c->a;
     float py = (1.0f - 2.0f * ((float)y + 0.5f) / (float)c->h) * c->t;
-    float v[3], l;
     int a;
     for (a = 0; a < 3; a++) v[a] = c->f[a] + px * c->r[a] + py * c->u[a];
+}
+
+void ec__camera_dir(const ec__camera *c, int32_t x, int32_t y, float d[3])
+{
+    float v[3], l;
+    int a;
+    ec__camera_v(c, x, y, v);
     l = norm3(v);
     for (a = 0; a < 3; a++) d[a] = v[a] / l;
 }

@@ -127,7 +127,9 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
         c->scratch_id = (int32_t *)ec__calloc(ctx, (size_t)n_workers * e1 * e1 * e1,
                                               sizeof(int32_t));
         c->cell_t = (uint64_t *)ec__calloc(ctx, nb * (size_t)c->wpb, 8);
-        if (!c->scratch_id || !c->cell_t) goto oom;
+        c->n_blk_b = (nb + 63) / 64;
+        c->blk_b = (uint64_t *)ec__calloc(ctx, c->n_blk_b, 8);
+        if (!c->scratch_id || !c->cell_t || !c->blk_b) goto oom;
     }
     return EC_OK;
 oom:
@@ -142,6 +144,8 @@ void ec__class_free(const ec_ctx *ctx, ec__class *c)
     ec__free(ctx, c->blk_n);
     ec__free(ctx, c->blk_nh);
     ec__free(ctx, c->cell_t);
+    ec__free(ctx, c->blk_b);
+    c->blk_b = NULL;
     ec__free(ctx, c->nzc);
     ec__free(ctx, c->zrun);
     ec__free(ctx, c->scratch_id);
@@ -157,6 +161,38 @@ void ec__class_free(const ec_ctx *ctx, ec__class *c)
     c->blk_t = c->blk_n = c->blk_nh = NULL;
     c->cell_t = NULL;
     c->nzc = NULL;
+}
+
+/* The boundary bits blk_b from the leaf flags blk_t: a block that is not
+ * transparent and has a transparent 26-neighbour, or one outside the grid.
+ * The test stops at the first such neighbour. */
+static void boundary_bits(const ec_pyramid *pyr, ec__class *c)
+{
+    const int32_t *nb = pyr->nb[0];
+    int32_t i, j, k;
+    size_t b = 0;
+    int64_t count = 0;
+    ec_memset(c->blk_b, 0, c->n_blk_b * 8);
+    for (k = 0; k < nb[2]; k++)
+        for (j = 0; j < nb[1]; j++)
+            for (i = 0; i < nb[0]; i++, b++) {
+                int edge, found = 0, di, dj, dk;
+                if (c->blk_t[b]) continue;
+                edge = i == 0 || j == 0 || k == 0 || i == nb[0] - 1 ||
+                       j == nb[1] - 1 || k == nb[2] - 1;
+                for (dk = -1; dk <= 1 && !edge && !found; dk++)
+                    for (dj = -1; dj <= 1 && !found; dj++)
+                        for (di = -1; di <= 1 && !found; di++)
+                            found = c->blk_t[b + (ptrdiff_t)di +
+                                             (ptrdiff_t)nb[0] *
+                                             ((ptrdiff_t)dj +
+                                              (ptrdiff_t)nb[1] * dk)];
+                if (edge || found) {
+                    c->blk_b[b >> 6] |= (uint64_t)1 << (b & 63);
+                    count++;
+                }
+            }
+    c->n_boundary = count;
 }
 
 /* In-place 3x3x3 erosion (AND over the neighbourhood) of a dense byte
@@ -416,4 +452,5 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
     }
     c->shell = c->cell_t ? 1 : pyr->leaf;
     nh_build(c);
+    if (c->blk_b) boundary_bits(pyr, c);
 }

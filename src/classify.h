@@ -29,6 +29,15 @@ typedef struct ec__class {
     int32_t nh_levels;     /* levels 1 .. nh_levels - 1 exist */
     int32_t nh_dims[EC_PYR_MAX_LEVELS][3];
     size_t nh_off[EC_PYR_MAX_LEVELS];
+    uint64_t *blk_b;       /* leaf blocks, one bit each (index i + nb0 *
+                              (j + nb1 * k)): not transparent and with a
+                              transparent or out-of-grid block among its
+                              26 neighbours, the blocks a ray from a
+                              transparent eye can enter first (the start
+                              buffer, docs/ALGORITHM.md); NULL without
+                              cell bits */
+    size_t n_blk_b;        /* words of blk_b */
+    int64_t n_boundary;    /* bits set in blk_b */
     int32_t wpb;           /* 64-bit words a block of cell bits */
     uint64_t *cell_t;      /* cells: transparent (NULL if unused) */
     int32_t *cdiv[3];      /* per axis, cell c in [-1, nc]: [c+1] = block

@@ -50,6 +50,17 @@ static inline int32_t ec__lowest_bit(uint32_t x)
 #endif
 }
 
+static inline int32_t ec__lowest_bit64(uint64_t x)
+{
+#if defined(__GNUC__)
+    return (int32_t)__builtin_ctzll(x);
+#else
+    int32_t i = 0;
+    while (!(x & 1u)) x >>= 1, i++;
+    return i;
+#endif
+}
+
 /* Sampling kernels of one instruction set and scalar type. Each computes,
  * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
  * so every ISA gives the same bits. */
@@ -145,6 +156,25 @@ typedef struct ec__frame {
     const uint8_t *dist;   /* distance: ec__dist.d (NULL if not allocated) */
     int32_t leaf_shift;    /* log2 of the leaf size, -1 if not a power of
                               two (then opaque_cells takes the tables) */
+    float *sb;             /* progressive: the start buffer, per pixel a
+                              lower bound (mm) of where its samples can
+                              first be non-empty, +inf none (startbuf.c) */
+    float *sbdir;          /* its slab inputs, 4 planes of a float a pixel */
+    float *sbtile;         /* the largest bound of each 8x8 tile */
+    float *sbrow;          /* the largest of each row of tiles */
+    uint8_t *sbdirty;      /* 1: the tile's bound needs recomputing */
+    int32_t sb_valid;      /* 1: sb holds this frame's bounds */
+    double sb_margin[3];   /* widening of the blocks' boxes, in cells */
+    double sb_edge[3][3];  /* a widened block's edge along axis a, seen
+                              along r, u' and f */
+    double sb_half[3];     /* a widened block's centre from its lower
+                              corner, along r, u' and f */
+    double sb_plane[4];    /* the view's slopes along r and u' (widened)
+                              and the blocks' sphere radius times the
+                              planes' normal lengths */
+    double sb_zeps;        /* points nearer the eye's plane project anywhere */
+    double sb_xs, sb_ys;   /* pixels per image-plane unit, x and y */
+    double sb_px;          /* pixels added around a box's projection */
     /* current level */
     int32_t last_level;
     double r_v, r_b;       /* progressive_paper criteria of this level */
@@ -202,6 +232,20 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q);
  * transparent, or cap. */
 double ec__corridor(const ec__frame *fr, const ec__ray *ray, double t0,
                     double cap);
+/* The start buffer (startbuf.c): ec__startbuf_margins sets the frame's
+ * margins and sb_valid (0 when the buffer cannot be used this frame: no
+ * buffer, margins too wide, or an eye within reach of a block that is not
+ * transparent); ec__startbuf_build fills fr->sb on the pool. */
+struct ec__pool;
+int ec__startbuf_margins(ec__frame *fr);
+void ec__startbuf_build(ec__frame *fr, struct ec__pool *pool,
+                        int32_t n_bands);
+/* Floats of ec__frame.sbtile and sbrow together (sbrow follows the
+ * tiles) for an image of w x h. */
+size_t ec__startbuf_tiles(int32_t w, int32_t h);
+/* The frame a renderer set up last (its start buffer, classification and
+ * camera), for the tests. */
+const ec__frame *ec__render_frame(const ec_render *r);
 /* Smallest k with t_k >= t (t >= 0). */
 int32_t ec__first_k_at_or_after(const ec__frame *fr, double t);
 

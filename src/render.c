@@ -31,6 +31,9 @@ struct ec_render {
     float *own[4];         /* the renderer's own rgba, z, s, a buffers */
     size_t rs[4];          /* row strides of rgba, z, s, a in floats */
     float *dv, *db;
+    float *sb, *sbdir, *sbtile; /* progressive: the start buffer, its
+                              per-pixel slab inputs and its tile bounds */
+    uint8_t *sbdirty;
     int32_t *kfirst;
     ec__class cls;
     ec__dist dist;         /* distance map, allocated for EC_DISTANCE */
@@ -145,6 +148,10 @@ static void free_buffers(ec_render *r)
     for (k = 0; k < 4; k++) ec__free(c, r->own[k]);
     ec__free(c, r->dv);
     ec__free(c, r->db);
+    ec__free(c, r->sb);
+    ec__free(c, r->sbdir);
+    ec__free(c, r->sbtile);
+    ec__free(c, r->sbdirty);
     ec__free(c, r->kfirst);
     ec__free(c, r->tf_raw);
     ec__free(c, r->tf_table);
@@ -236,6 +243,12 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->a = (float *)ec__calloc(&tc, npix, 4);
     if (need_paper && !b.over) r->dv = (float *)ec__calloc(&tc, npix, 4);
     if (need_aux && !b.over) r->db = (float *)ec__calloc(&tc, npix, 4);
+    if (need_prog && !b.over) r->sb = (float *)ec__calloc(&tc, npix, 4);
+    if (need_prog && !b.over) r->sbdir = (float *)ec__calloc(&tc, npix, 16);
+    if (need_prog && !b.over)
+        r->sbtile = (float *)ec__calloc(&tc, ec__startbuf_tiles(r->w, r->h), 4);
+    if (need_prog && !b.over)
+        r->sbdirty = (uint8_t *)ec__calloc(&tc, ec__startbuf_tiles(r->w, r->h), 1);
     if ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !b.over)
         r->kfirst = (int32_t *)ec__calloc(&tc, npix, 4);
     if (!b.over)
@@ -246,6 +259,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
         ((d.outputs & EC_OUT_ALPHA) && !r->a) ||
         (need_paper && !r->dv) || (need_aux && !r->db) ||
+        (need_prog && (!r->sb || !r->sbdir || !r->sbtile || !r->sbdirty)) ||
         ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
         goto oom;
     if (ec__class_alloc(&tc, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
@@ -290,6 +304,8 @@ oom:
     return EC_CTX_FAIL(ctx, EC_ENOMEM, "render: out of memory for %dx%d buffers",
                        (int)d.width, (int)d.height);
 }
+
+const ec__frame *ec__render_frame(const ec_render *r) { return &r->fr; }
 
 ec_status ec_render_destroy(ec_render *r)
 {
@@ -616,6 +632,16 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
     }
     default: { /* EC_PROGRESSIVE */
         double L = 0.0;
+        if (fr->sb_valid) {
+            /* the start buffer certifies every sample before sb (no
+             * sample at all where it is +inf); the cell test passes the
+             * rest up to the first cell that is not transparent */
+            float t = fr->sb[i];
+            k0 = t < INFINITY ? ec__first_k_at_or_after(fr, (double)t)
+                              : ray.k_out;
+            ec__march(fr, &ray, k0, EC__M_TCELLS, dst, sq, &o);
+            break;
+        }
         if (!job->first && fr->corridors)
             L = neighbour_start(fr, x, y, job->s);
         if (!fr->last_level && fr->corridors) {
@@ -915,6 +941,12 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     fr->alpha_rs = r->rs[3];
     fr->dv = r->dv;
     fr->db = r->db;
+    fr->sb = r->sb;
+    fr->sbdir = r->sbdir;
+    fr->sbtile = r->sbtile;
+    fr->sbrow = r->sbtile + (size_t)((r->w + 7) / 8) * (size_t)((r->h + 7) / 8);
+    fr->sbdirty = r->sbdirty;
+    fr->sb_valid = 0;
     fr->kfirst = r->kfirst;
     fr->dist = r->dist.d;
     fr->leaf_shift = -1;
@@ -1029,6 +1061,7 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
     int32_t n_levels, l, interval;
     uint32_t fpu;
     int progressive;
+    double sb_ms;
     if (!cam) return R_FAIL(r, EC_EINVAL, "run: camera is NULL");
     if (!r->tf_raw) return R_FAIL(r, EC_ENOTF, "run: no transfer function set");
     if (stats && stats->struct_size < sizeof(size_t))
@@ -1062,6 +1095,12 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
     if (progressive && st.max_level >= 0 && st.max_level + 1 < n_levels)
         n_levels = st.max_level + 1;
     job.r = r;
+    sb_ms = 0.0;
+    if (st.method == EC_PROGRESSIVE && ec__startbuf_margins(&r->fr)) {
+        double t0 = ec__now_ms();
+        ec__startbuf_build(&r->fr, r->pool, r->n_threads);
+        sb_ms = ec__now_ms() - t0;
+    }
     if (st.method == EC_IDEAL) {
         double t0 = ec__now_ms();
         job.s = 1;
@@ -1105,6 +1144,7 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
         ls->level = l;
         ls->interval = interval;
         ls->ms = ec__now_ms() - t0;
+        if (l == 0) ls->ms += sb_ms;   /* the start buffer, for every level */
         fs.rays += ls->rays;
         fs.samples += ls->samples;
         fs.skipped += ls->skipped;
