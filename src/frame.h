@@ -137,6 +137,8 @@ typedef struct ec__frame {
     int32_t isa;           /* EC_ISA_* resolved (never AUTO) */
     const ec__kern *kern;  /* sampling kernels for isa and the volume */
     int32_t corridors;     /* 1: corridor starts are valid this frame */
+    int32_t ray_inv;       /* 1: rays need their double reciprocals
+                              inv_ud (jumps, corridors) */
     double eta;            /* slack for float rounding, in cells: corridors
                               keep the separation below (1 - eta) times
                               the classification's shell; ALGORITHM.md */
@@ -195,7 +197,10 @@ typedef struct ec__ray {
     float ue[3], ud[3];    /* voxel-space eye and direction */
     double inv_ud[3];      /* 1 / (ud * dt), 0 where ud = 0: box exits in
                               samples, estimates only (jumps verify) */
-    int32_t k_in, k_out;   /* samples k_in <= k < k_out are in the domain */
+    int32_t k_in, k_out;   /* samples k_in <= k < k_out are in the domain;
+                              k_out is the exit when k_exact, else a bound
+                              below it (ec__ray_exit makes it exact) */
+    int32_t k_exact;
 } ec__ray;
 
 typedef struct ec__ray_out {
@@ -219,6 +224,10 @@ enum {
 };
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
+/* The ray's exact exit k_out (searched once, then kept). */
+int32_t ec__ray_exit(const ec__frame *fr, ec__ray *ray);
+/* A start past every sample: a march that takes none. */
+#define EC__K_NONE INT32_MAX
 float ec__sample_t(const ec__frame *fr, int32_t k);
 /* Marches ray from sample k_start. Its colour is accumulated into
  * dst[0..2] (set to 0 first), partly later: samples go to the worker's

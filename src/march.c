@@ -161,62 +161,131 @@ static int32_t first_true(const ec__frame *fr, const ec__ray *r, int a,
 #undef P
 }
 
-void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
+/* Per axis a (ud != 0): where the exact line leaves the domain, gx, in
+ * samples, and how far the float positions' exit can be from it, dx
+ * (fr->u_err, ALGORITHM.md section 0). iu is 1 / (ud dt): the ray's
+ * double reciprocal, or a float one whose relative error (two roundings,
+ * 2^-23) is added to dx. */
+static void exit_estimate(const ec__frame *fr, const ec__ray *ray, int a,
+                          double *gx, double *dx)
 {
-    const ec_volume *v = fr->vol;
-    int32_t kin = 0, kout = fr->k_tmax + 1;
-    double gx[3], dx[3], hmin = INFINITY;
-    int a;
-    ec__camera_dir(&fr->cam, x, y, ray->d);
-    for (a = 0; a < 3; a++) {
-        double ue, iu, h, top = (double)(fr->n[a] - 1);
-        ray->ue[a] = fr->ue[a];
-        ray->ud[a] = ray->d[a] / v->s[a];
-        ray->inv_ud[a] = ray->ud[a] != 0.0f
-                         ? 1.0 / ((double)ray->ud[a] * (double)fr->dt) : 0.0;
-        if (ray->ud[a] == 0.0f) continue;
-        /* where the exact line leaves the domain on this axis, and how far
-         * the float positions' exit can be from it, in samples
-         * (fr->u_err, ALGORITHM.md section 0); the search starts at k = 0,
-         * so an exit behind the eye is at 0 */
-        ue = ray->ue[a];
+    double ue = ray->ue[a], top = (double)(fr->n[a] - 1), iu, g;
+    if (fr->ray_inv) {
         iu = ray->inv_ud[a];
-        gx[a] = (ray->ud[a] > 0.0f ? top - ue : 0.0 - ue) * iu;
-        dx[a] = fr->u_err[a] * fabs(iu) + 2.0;
+        g = (ray->ud[a] > 0.0f ? top - ue : 0.0 - ue) * iu;
+        *dx = fr->u_err[a] * fabs(iu) + 2.0;
+    } else {
+        /* the float product is kept only far from underflow (and its
+         * reciprocal far from overflow) */
+        float p = ray->ud[a] * fr->dt;
+        iu = p > 1e-30f || p < -1e-30f
+             ? (double)(1.0f / p)
+             : 1.0 / ((double)ray->ud[a] * (double)fr->dt);
+        g = (ray->ud[a] > 0.0f ? top - ue : 0.0 - ue) * iu;
+        *dx = fr->u_err[a] * fabs(iu) * (1.0 + 1.0 / 1048576.0) + 2.0 +
+              fabs(g) * (1.0 / 2097152.0);
+    }
+    *gx = g;
+}
+
+/* The exact exit: the smallest exit of the axes whose estimate can be the
+ * first (an axis whose exit is surely after another axis's cannot end the
+ * ray), each found by the exact search. */
+static int32_t exit_exact(const ec__frame *fr, const ec__ray *ray)
+{
+    double gx[3], dx[3], hmin = INFINITY;
+    int32_t kout = fr->k_tmax + 1;
+    int a;
+    for (a = 0; a < 3; a++) {
+        double h;
+        gx[a] = dx[a] = 0.0;
+        if (ray->ud[a] == 0.0f) continue;
+        exit_estimate(fr, ray, a, &gx[a], &dx[a]);
         h = gx[a] + dx[a] > 0.0 ? gx[a] + dx[a] : 0.0;
         if (h < hmin) hmin = h;
     }
-    for (a = 0; a < 3 && kin < kout; a++) {
-        double ue = ray->ue[a], ud = ray->ud[a], iu = ray->inv_ud[a];
-        double top = (double)(fr->n[a] - 1);
-        int32_t lo, hi;
-        if (ud == 0.0) {
-            if (!(ue >= 0.0 && ue <= top)) kin = kout;
-            continue;
-        }
-        /* the guesses are only where the exact searches start; an eye
-         * inside the domain (every endoscopic camera) has sample 0 inside
-         * on each axis, and no search for where the ray enters */
-        if (ud > 0.0) {
-            /* u >= 0 becomes true, then u <= n-1 becomes false */
-            lo = axis_ok(fr, ray, a, 0, 0) ? 0
-                 : first_true(fr, ray, a, 0, 1, 0, fr->k_max, (0.0 - ue) * iu);
-        } else {
-            lo = axis_ok(fr, ray, a, 1, 0) ? 0
-                 : first_true(fr, ray, a, 1, 1, 0, fr->k_max, (top - ue) * iu);
-        }
-        if (lo > kin) kin = lo;
-        /* an axis whose exit is surely after another axis's exit cannot
-         * end the ray: its exact search is not needed */
-        if (gx[a] - dx[a] > hmin) continue;
-        hi = ud > 0.0
-             ? first_true(fr, ray, a, 1, 0, 0, fr->k_max, (top - ue) * iu)
-             : first_true(fr, ray, a, 0, 0, 0, fr->k_max, (0.0 - ue) * iu);
+    for (a = 0; a < 3; a++) {
+        int32_t hi;
+        if (ray->ud[a] == 0.0f || gx[a] - dx[a] > hmin) continue;
+        /* the estimate is only where the exact search starts */
+        hi = ray->ud[a] > 0.0f
+             ? first_true(fr, ray, a, 1, 0, 0, fr->k_max, gx[a])
+             : first_true(fr, ray, a, 0, 0, 0, fr->k_max, gx[a]);
         if (hi < kout) kout = hi;
     }
-    if (kin >= kout) kin = kout = 0;
+    return kout;
+}
+
+/* 1 / (ud dt) of axis a (ud != 0), for the guess of an entry search. */
+static double entry_iu(const ec__frame *fr, const ec__ray *ray, int a)
+{
+    return fr->ray_inv ? ray->inv_ud[a]
+                       : 1.0 / ((double)ray->ud[a] * (double)fr->dt);
+}
+
+int32_t ec__ray_exit(const ec__frame *fr, ec__ray *ray)
+{
+    if (!ray->k_exact) {
+        int32_t kout = exit_exact(fr, ray);
+        ray->k_exact = 1;
+        if (ray->k_in >= kout) ray->k_in = kout = 0;
+        ray->k_out = kout;
+    }
+    return ray->k_out;
+}
+
+void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
+{
+    const ec_volume *v = fr->vol;
+    int32_t kin = 0, ksafe = fr->k_tmax + 1;
+    int a;
+    ec__camera_dir(&fr->cam, x, y, ray->d);
+    for (a = 0; a < 3; a++) {
+        ray->ue[a] = fr->ue[a];
+        ray->ud[a] = ray->d[a] / v->s[a];
+        /* the double reciprocals only for the methods that jump or walk
+         * corridors */
+        ray->inv_ud[a] = fr->ray_inv && ray->ud[a] != 0.0f
+                         ? 1.0 / ((double)ray->ud[a] * (double)fr->dt) : 0.0;
+    }
+    for (a = 0; a < 3; a++) {
+        double ue = ray->ue[a], top = (double)(fr->n[a] - 1), gx, dx;
+        if (ray->ud[a] == 0.0f) {
+            if (!(ue >= 0.0 && ue <= top)) {
+                /* parallel to this axis's faces, outside them: no sample */
+                ray->k_in = ray->k_out = 0;
+                ray->k_exact = 1;
+                return;
+            }
+            continue;
+        }
+        exit_estimate(fr, ray, a, &gx, &dx);
+        /* every sample before gx - dx is inside on this axis */
+        if (gx - dx < (double)ksafe)
+            ksafe = gx - dx > 0.0 ? (int32_t)(gx - dx) : 0;
+        /* an eye inside the domain (every endoscopic camera) has sample 0
+         * inside on each axis, and no search for where the ray enters;
+         * the guess (where the exact search starts) only where there is
+         * one: an eye outside the domain on this axis */
+        if (ray->ud[a] > 0.0f) {
+            /* u >= 0 becomes true, then u <= n-1 becomes false */
+            if (!axis_ok(fr, ray, a, 0, 0)) {
+                int32_t lo = first_true(fr, ray, a, 0, 1, 0, fr->k_max,
+                                        (0.0 - ue) * entry_iu(fr, ray, a));
+                if (lo > kin) kin = lo;
+            }
+        } else if (!axis_ok(fr, ray, a, 1, 0)) {
+            int32_t lo = first_true(fr, ray, a, 1, 1, 0, fr->k_max,
+                                    (top - ue) * entry_iu(fr, ray, a));
+            if (lo > kin) kin = lo;
+        }
+    }
     ray->k_in = kin;
-    ray->k_out = kout;
+    ray->k_out = ksafe;
+    ray->k_exact = 0;
+    /* the exact exit now only where the samples known inside end at once;
+     * otherwise where the march reaches them (most rays stop first) */
+    if (kin >= ksafe) ec__ray_exit(fr, ray);
 }
 
 int32_t ec__first_k_at_or_after(const ec__frame *fr, double t)
@@ -918,7 +987,10 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     const uint8_t *bt = fr->cls ? fr->cls->blk_t : NULL;
     const unsigned skip = flags & EC__M_BLOCKS;
     int32_t k = k_start > r->k_in ? k_start : r->k_in;
-    const int32_t k_out = r->k_out;
+    /* k_out is the ray's exit once exact; before, a bound below it
+     * (ec__ray_setup), made exact where a batch or the end reaches it */
+    int32_t k_out = r->k_out;
+    int exact = r->k_exact;
     float acc_a = 0.0f;    /* opacity; the colour accumulates in dst */
     double accd[4] = {0.0, 0.0, 0.0, 0.0};
     uint32_t samples = 0;
@@ -932,11 +1004,16 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     o->s = INFINITY;
     o->k_first = -1;
     o->k_dblock = -1;
-    o->k_stop = k_out;
-    while (k < k_out) {
+    o->k_stop = -1;
+    for (;;) {
         float val[EC__BATCH_MAX], alpha[EC__BATCH_MAX];
         int32_t n, len, stop;
         uint32_t mask;
+        if (!exact && k >= k_out - EC__BATCH_MAX) {
+            k_out = exit_exact(fr, r);
+            exact = 1;
+        }
+        if (k >= k_out) break;
         /* a batch after one with non-empty samples lies at or just past
          * a surface: evaluating it is exact and cheaper than looking up
          * a jump that is rarely there */
@@ -1027,6 +1104,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         samples += (uint32_t)n;
         k += n;
     }
+    if (o->k_stop < 0) o->k_stop = k_out;   /* the exit: exact here */
     if (fr->precision == EC_PRECISION_DOUBLE) {
         if (colour) {
             dst[0] = (float)accd[0];

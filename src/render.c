@@ -608,7 +608,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
         }
         if (fr->kfirst[i] < 0) {
             /* nothing non-empty: no sample to take */
-            ec__march(fr, &ray, ray.k_out, 0, dst, sq, &o);
+            ec__march(fr, &ray, EC__K_NONE, 0, dst, sq, &o);
         } else {
             ec__march(fr, &ray, fr->kfirst[i], 0, dst, sq, &o);
         }
@@ -638,7 +638,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
              * rest up to the first cell that is not transparent */
             float t = fr->sb[i];
             k0 = t < INFINITY ? ec__first_k_at_or_after(fr, (double)t)
-                              : ray.k_out;
+                              : EC__K_NONE;
             ec__march(fr, &ray, k0, EC__M_TCELLS, dst, sq, &o);
             break;
         }
@@ -1101,6 +1101,10 @@ static ec_status run_locked(ec_render *r, const ec_camera *cam,
         ec__startbuf_build(&r->fr, r->pool, r->n_threads);
         sb_ms = ec__now_ms() - t0;
     }
+    /* the rays' double reciprocals only where jumps or corridors read
+     * them */
+    r->fr.ray_inv = !(st.method == EC_BRUTE || st.method == EC_IDEAL ||
+                      (st.method == EC_PROGRESSIVE && r->fr.sb_valid));
     if (st.method == EC_IDEAL) {
         double t0 = ec__now_ms();
         job.s = 1;

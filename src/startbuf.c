@@ -389,6 +389,9 @@ int ec__startbuf_margins(ec__frame *fr)
     int a;
     fr->sb_valid = 0;
     if (!fr->sb || !fr->cls->blk_b) return 0;
+    /* a field of view whose tan(fov/2) is (nearly) 0 in float gives rays
+     * that the projection below cannot tell apart: no buffer */
+    if (!(c->t > 1e-20f)) return 0;
     for (a = 0; a < 3; a++) {
         /* the float sample positions (ALGORITHM.md section 0: within
          * 4 m 2^-24 of the exact line, plus flush-to-zero) and the ray

@@ -48,6 +48,7 @@ static void check_frame(ec_render *r, const ec_camera *cam, int32_t w,
             ec__ray ray;
             int32_t ks, k;
             ec__ray_setup(fr, x, y, &ray);
+            ec__ray_exit(fr, &ray);
             ks = t < INFINITY ? ec__first_k_at_or_after(fr, (double)t) : ray.k_out;
             if (ks > ray.k_out) ks = ray.k_out;
             tl->rays++;
