@@ -45,7 +45,7 @@ typedef struct sb_job {
 } sb_job;
 
 /* The slab inputs of the band's pixels, one plane each: g[a] = s_a / v_a
- * (FLT_MAX where v_a = 0), and |v|, v the unnormalised direction of
+ * (v_a moved 1e-30 away from 0) and |v|, v the unnormalised direction of
  * ec__camera_v; the bounds start at +inf. */
 static void band_rays(const ec__frame *fr, int32_t y0, int32_t y1)
 {
@@ -69,14 +69,13 @@ static void band_rays(const ec__frame *fr, int32_t y0, int32_t y1)
             float v0 = f0 + px * r0 + py * u0;
             float v1 = f1 + px * r1 + py * u1;
             float v2 = f2 + px * r2 + py * u2;
-            /* selects around the divisions, none in them: the loop
-             * takes several pixels at once */
-            float d0 = v0 != 0.0f ? v0 : 1.0f, d1 = v1 != 0.0f ? v1 : 1.0f;
-            float d2 = v2 != 0.0f ? v2 : 1.0f;
-            float q0 = s0 / d0, q1 = s1 / d1, q2 = s2 / d2;
-            g0[x] = v0 != 0.0f ? q0 : FLT_MAX;
-            g1[x] = v1 != 0.0f ? q1 : FLT_MAX;
-            g2[x] = v2 != 0.0f ? q2 : FLT_MAX;
+            /* 1e-30 away from 0 (no change to a component of 1e-23 or
+             * more; below that one moves the line by less than 1e-20
+             * cells over any ray), so that no division is by 0 and the
+             * loop, without a branch, takes several pixels at once */
+            g0[x] = s0 / (v0 + (v0 < 0.0f ? -1e-30f : 1e-30f));
+            g1[x] = s1 / (v1 + (v1 < 0.0f ? -1e-30f : 1e-30f));
+            g2[x] = s2 / (v2 + (v2 < 0.0f ? -1e-30f : 1e-30f));
             lv[x] = ec_sqrtf(v0 * v0 + v1 * v1 + v2 * v2);
             sb[x] = INFINITY;
         }
@@ -392,6 +391,9 @@ int ec__startbuf_margins(ec__frame *fr)
     /* a field of view whose tan(fov/2) is (nearly) 0 in float gives rays
      * that the projection below cannot tell apart: no buffer */
     if (!(c->t > 1e-20f)) return 0;
+    /* spacings up to 1e6 mm keep s_a / 1e-30 finite (slab_row's products
+     * are then never 0 times infinity) */
+    if (!(v->s[0] <= 1e6f && v->s[1] <= 1e6f && v->s[2] <= 1e6f)) return 0;
     for (a = 0; a < 3; a++) {
         /* the float sample positions (ALGORITHM.md section 0: within
          * 4 m 2^-24 of the exact line, plus flush-to-zero) and the ray
