@@ -234,15 +234,58 @@ int32_t ec__ray_exit(const ec__frame *fr, ec__ray *ray)
     return ray->k_out;
 }
 
+void ec__row_dirs(const ec__frame *fr, int32_t y, int32_t x0, int32_t step,
+                  int32_t n, float *out)
+{
+    const ec__camera *c = &fr->cam;
+    const float s0 = fr->vol->s[0], s1 = fr->vol->s[1], s2 = fr->vol->s[2];
+    const float f0 = c->f[0], f1 = c->f[1], f2 = c->f[2];
+    const float r0 = c->r[0], r1 = c->r[1], r2 = c->r[2];
+    const float u0 = c->u[0], u1 = c->u[1], u2 = c->u[2];
+    const float w = (float)c->w, t = c->t, ta = c->a;
+    /* ec__camera_dir's operations in its order, then ud = d / s */
+    const float py = (1.0f - 2.0f * ((float)y + 0.5f) / (float)c->h) * t;
+    const size_t m = (size_t)n;
+    float *restrict d0 = out, *restrict d1 = out + m, *restrict d2 = out + 2 * m;
+    float *restrict e0 = out + 3 * m, *restrict e1 = out + 4 * m;
+    float *restrict e2 = out + 5 * m;
+    int32_t i;
+    /* loops that the compiler takes several lanes at a time (gcc 12
+     * vectorises none where one loop stores both d and ud, or all three
+     * ud) */
+    for (i = 0; i < n; i++) {
+        float px = (2.0f * ((float)(x0 + i * step) + 0.5f) / w - 1.0f) * t * ta;
+        float v0 = f0 + px * r0 + py * u0;
+        float v1 = f1 + px * r1 + py * u1;
+        float v2 = f2 + px * r2 + py * u2;
+        float l = ec_sqrtf(v0 * v0 + v1 * v1 + v2 * v2);
+        d0[i] = v0 / l;
+        d1[i] = v1 / l;
+        d2[i] = v2 / l;
+    }
+    for (i = 0; i < n; i++) e0[i] = d0[i] / s0;
+    for (i = 0; i < n; i++) e1[i] = d1[i] / s1;
+    for (i = 0; i < n; i++) e2[i] = d2[i] / s2;
+}
+
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
 {
-    const ec_volume *v = fr->vol;
+    float d[3], ud[3];
+    int a;
+    ec__camera_dir(&fr->cam, x, y, d);
+    for (a = 0; a < 3; a++) ud[a] = d[a] / fr->vol->s[a];
+    ec__ray_setup_dir(fr, d, ud, ray);
+}
+
+void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
+                       const float ud[3], ec__ray *ray)
+{
     int32_t kin = 0, ksafe = fr->k_tmax + 1;
     int a;
-    ec__camera_dir(&fr->cam, x, y, ray->d);
     for (a = 0; a < 3; a++) {
+        ray->d[a] = d[a];
         ray->ue[a] = fr->ue[a];
-        ray->ud[a] = ray->d[a] / v->s[a];
+        ray->ud[a] = ud[a];
         /* the double reciprocals only for the methods that jump or walk
          * corridors */
         ray->inv_ud[a] = fr->ray_inv && ray->ud[a] != 0.0f

@@ -48,6 +48,7 @@ struct ec_render {
     int class_valid;
     ec__pool *pool;
     ec__wstats *ws;
+    float *rowdirs;        /* per worker: 6 planes of a row's directions */
     ec__frame fr;
     int32_t busy;          /* in use: a call is running on it (atomic) */
     size_t bytes;          /* held, without the TF tables */
@@ -158,6 +159,7 @@ static void free_buffers(ec_render *r)
     ec__free(c, r->tf_tmp);
     ec__free(c, r->tf_alpha2);
     ec__free(c, r->ws);
+    ec__free(c, r->rowdirs);
     ec__class_free(c, &r->cls);
     ec__dist_free(c, &r->dist);
 }
@@ -254,13 +256,17 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     if (!b.over)
         r->ws = (ec__wstats *)ec__calloc(&tc, (size_t)r->n_threads,
                                          sizeof(ec__wstats));
+    if (!b.over)
+        r->rowdirs = (float *)ec__calloc(&tc, (size_t)r->n_threads * 6,
+                                         (size_t)r->w * sizeof(float));
     if (((d.outputs & EC_OUT_RGBA) && !r->rgba) ||
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
         ((d.outputs & EC_OUT_ALPHA) && !r->a) ||
         (need_paper && !r->dv) || (need_aux && !r->db) ||
         (need_prog && (!r->sb || !r->sbdir || !r->sbtile || !r->sbdirty)) ||
-        ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws)
+        ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws ||
+        !r->rowdirs)
         goto oom;
     if (ec__class_alloc(&tc, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
         goto oom;
@@ -580,7 +586,8 @@ static double paper_depth(const ec__frame *fr, size_t i)
 }
 
 static void cast_pixel(const level_job *job, int32_t x, int32_t y,
-                       ec__shadeq *sq, ec__wstats *ws)
+                       const float d[3], const float ud[3], ec__shadeq *sq,
+                       ec__wstats *ws)
 {
     const ec__frame *fr = &job->r->fr;
     size_t i = (size_t)y * (size_t)fr->w + (size_t)x;
@@ -589,7 +596,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
     ec__ray ray;
     ec__ray_out o;
     int32_t k0 = 0;
-    ec__ray_setup(fr, x, y, &ray);
+    ec__ray_setup_dir(fr, d, ud, &ray);
     switch (fr->method) {
     case EC_BRUTE:
         ec__march(fr, &ray, 0, 0, dst, sq, &o);
@@ -681,9 +688,25 @@ static void row_job(void *arg, int32_t worker, int32_t item)
     /* the row's counts are kept on the stack and added once: the workers'
      * counters then take one write a row, not three a ray */
     row.rays = row.samples = row.skipped = 0;
-    for (x = 0; x < r->w; x += s) {
-        if (skip_even && (x % (2 * s)) == 0) continue;
-        cast_pixel(job, x, y, &q, &row);
+    {
+        /* the row's pixels: every s-th, or the odd multiples of s on a row
+         * whose even ones an earlier level cast; their directions first,
+         * all in one loop */
+        const int32_t x0 = skip_even ? s : 0, step = skip_even ? 2 * s : s;
+        const int32_t n = x0 < r->w ? (r->w - 1 - x0) / step + 1 : 0;
+        float *dirs = r->rowdirs + (size_t)worker * 6 * (size_t)r->w;
+        int32_t i;
+        ec__row_dirs(&r->fr, y, x0, step, n, dirs);
+        for (i = 0, x = x0; i < n; i++, x += step) {
+            float d[3], ud[3];
+            d[0] = dirs[i];
+            d[1] = dirs[n + i];
+            d[2] = dirs[2 * n + i];
+            ud[0] = dirs[3 * n + i];
+            ud[1] = dirs[4 * n + i];
+            ud[2] = dirs[5 * n + i];
+            cast_pixel(job, x, y, d, ud, &q, &row);
+        }
     }
     ec__shadeq_flush(&r->fr, &q);
     ws->rays += row.rays;
