@@ -941,11 +941,23 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
         q->slot[j] = q->slot[n - 1];
     }
     fr->kern->shade(fr, q, rgb);
-    for (j = 0; j < n; j++) {
-        float *p = q->dst[j], w = q->w[j];
-        p[0] += w * rgb[j];
-        p[1] += w * rgb[EC__BATCH + j];
-        p[2] += w * rgb[2 * EC__BATCH + j];
+    /* a ray's consecutive lanes (a run of one pixel) are added in
+     * registers and the pixel is written once a run: the same additions
+     * in the same order, without a store and a load of the pixel between
+     * two of them on the chain of its sum */
+    for (j = 0; j < n;) {
+        float *p = q->dst[j];
+        float c0 = p[0], c1 = p[1], c2 = p[2];
+        do {
+            const float w = q->w[j];
+            c0 += w * rgb[j];
+            c1 += w * rgb[EC__BATCH + j];
+            c2 += w * rgb[2 * EC__BATCH + j];
+            j++;
+        } while (j < n && q->dst[j] == p);
+        p[0] = c0;
+        p[1] = c1;
+        p[2] = c2;
     }
     q->n = 0;
     q->n_slots = 0;
