@@ -121,11 +121,13 @@ BASEFLAGS += -DEC_NO_SIMD
 SIMD_SRC :=
 endif
 
-# src/simd/dispatch.c only selects kernels: built in every build, without
-# ISA flags.
+# src/simd/dispatch.c only selects kernels and src/simd/scalar.c holds the
+# scalar ones: built in every build, without ISA flags.
 CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
-            src/classify.c src/distance.c src/march.c src/corridor.c src/startbuf.c \
-            src/render.c src/sched.c src/cpu.c src/simd/dispatch.c \
+            src/classify.c src/distance.c src/ray.c src/jump.c src/shade.c \
+            src/march.c src/march_double.c src/corridor.c src/startbuf.c \
+            src/render.c src/frame_setup.c src/levels.c src/sched.c src/cpu.c \
+            src/simd/dispatch.c src/simd/scalar.c \
             $(SIMD_SRC)
 IO_SRC := src/io/png.c src/io/exr.c src/io/nrrd.c src/io/text.c src/io/path.c
 ifeq ($(WITH_DICOM),1)
@@ -203,11 +205,12 @@ $(O)/pic/src/simd/%.o: src/simd/%.c $(wildcard src/simd/*.h) include/endocast.h 
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(SIMD_FLAGS) -fPIC -c $< -o $@
 
-$(O)/obj/%.o: %.c include/endocast.h $(wildcard src/*.h)
+# (frame.h includes src/simd/kern.h)
+$(O)/obj/%.o: %.c include/endocast.h $(wildcard src/*.h) src/simd/kern.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
-$(O)/pic/%.o: %.c include/endocast.h $(wildcard src/*.h)
+$(O)/pic/%.o: %.c include/endocast.h $(wildcard src/*.h) src/simd/kern.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -fPIC -c $< -o $@
 

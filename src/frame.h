@@ -1,8 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * The frame: the per-frame constants every worker reads, rays and their
- * results, the sampling kernels, and the interfaces of march.c (ray
- * setup, the marching loop) and corridor.c (the corridor lengths).
+ * results, the sampling kernels (their table in simd/kern.h), and the
+ * interfaces of ray.c (ray setup and exits), march.c (the marching loop,
+ * with its double branch in march_double.c), corridor.c (the corridor
+ * lengths) and startbuf.c (the start buffer).
  */
 #ifndef EC_FRAME_H
 #define EC_FRAME_H
@@ -11,6 +13,7 @@
 #include "camera.h"
 #include "shade.h"
 #include "classify.h"
+#include "simd/kern.h"
 
 struct ec__frame;
 struct ec__ray;
@@ -60,48 +63,6 @@ static inline int32_t ec__lowest_bit64(uint64_t x)
     return i;
 #endif
 }
-
-/* Sampling kernels of one instruction set and scalar type. Each computes,
- * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
- * so every ISA gives the same bits. */
-typedef struct ec__kern {
-    /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
-     * (1 <= n <= EC__BATCH_MAX, all inside the domain): val[i], alpha[i];
-     * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
-    uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
-                       int32_t k0, int32_t n, float *val, float *alpha);
-    /* Colour of the q->n queued samples (1 <= n <= EC__BATCH, lanes up
-     * to EC__BATCH filled): TF colour of q->val[j], shaded when
-     * fr->shade.on with the gradient fr->gradient; rgb[c * EC__BATCH + j]. */
-    void (*shade)(const struct ec__frame *fr, const ec__shadeq *q,
-                  float *rgb);
-    /* Of the samples k0 .. k0+n-1 (n >= 1, all inside the domain), the
-     * index i (0 <= i < n) of the first whose cell is not transparent
-     * (its cell bit is 0), n if every one lies in a transparent cell (all
-     * empty, Lemma 1). Needs fr->cls->cell_t. The same result on every
-     * ISA. */
-    int32_t (*opaque_cells)(const struct ec__frame *fr,
-                            const struct ec__ray *r, int32_t k0, int32_t n);
-} ec__kern;
-
-/* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume; the scalar
- * ones when the ISA is not built in or the volume's byte offsets exceed
- * the 32-bit range of the gathers. */
-const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v);
-const ec__kern *ec__kern_scalar(int32_t type);
-/* Scalar kernels of nearest interpolation (EC_INTERP_NEAREST). */
-const ec__kern *ec__kern_nearest(int32_t type);
-/* opaque_cells of every kernel table: scalar, from the classification's
- * per-axis tables (any leaf size); the SIMD kernels call it for leaf
- * sizes that are not powers of two. */
-int32_t ec__opaque_cells_scalar(const struct ec__frame *fr,
-                                const struct ec__ray *r, int32_t k0,
-                                int32_t n);
-#if EC_HAVE_SIMD
-const ec__kern *ec__kern_sse41(int32_t type);
-const ec__kern *ec__kern_avx2(int32_t type);
-const ec__kern *ec__kern_avx2x4(int32_t type);
-#endif
 
 /* Everything a worker needs for one frame; read-only while workers run. */
 typedef struct ec__frame {
@@ -235,9 +196,22 @@ void ec__row_dirs(const ec__frame *fr, int32_t y, int32_t x0, int32_t step,
                   int32_t n, float *out);
 /* The ray's exact exit k_out (searched once, then kept). */
 int32_t ec__ray_exit(const ec__frame *fr, ec__ray *ray);
+/* The exact exit, searched without storing it (ec__ray_exit's search;
+ * ec__march's where a batch or the end reaches the bound k_out). */
+int32_t ec__exit_exact(const ec__frame *fr, const ec__ray *ray);
 /* A start past every sample: a march that takes none. */
 #define EC__K_NONE INT32_MAX
-float ec__sample_t(const ec__frame *fr, int32_t k);
+/* t_k of sample k, and coordinate a of the ray at t: the operations that
+ * place every sample (inline: the kernels, jumps and searches evaluate
+ * them at every step). */
+static inline float ec__sample_t(const ec__frame *fr, int32_t k)
+{
+    return (float)k * fr->dt;
+}
+static inline float ec__coord(const ec__ray *r, int a, float t)
+{
+    return r->ue[a] + t * r->ud[a];
+}
 /* Marches ray from sample k_start. Its colour is accumulated into
  * dst[0..2] (set to 0 first), partly later: samples go to the worker's
  * queue q, which is shaded when full; ec__shadeq_flush shades the rest
@@ -245,6 +219,15 @@ float ec__sample_t(const ec__frame *fr, int32_t k);
 void ec__march(const ec__frame *fr, const ec__ray *ray, int32_t k_start,
                unsigned flags, float *dst, ec__shadeq *q, ec__ray_out *o);
 void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q);
+/* Double precision (docs/SPEC-NOTES.md), ec__march's double branch
+ * (march_double.c): the m non-empty samples k0 + lane[j] of a batch
+ * (emptiness as float decided it) composited into accd in order, each
+ * with its value, TF lookup and shading in double; returns the lane index
+ * at which early termination stops the ray, or m. */
+int32_t ec__composite_double(const ec__frame *fr, const ec__ray *r,
+                             int32_t k0, int32_t m, const int32_t *lane,
+                             const float *val, unsigned flags,
+                             double accd[4]);
 /* Corridor length of a ray from t0 (docs/ALGORITHM.md): the t at which
  * it first enters a leaf block whose 3x3x3 block neighbourhood is not all
  * transparent, or cap. */

@@ -1,10 +1,12 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Renderer internals (render.c): the module headers of the context, the
- * volume, the pyramid, the TF, the camera, the shading, the CPU state,
- * the classification, the distance map, the worker pool and the frame
- * (per-frame constants, rays, sampling kernels and the marching loop's
- * interface), in one include.
+ * Renderer internals (render.c, frame_setup.c, levels.c): the module
+ * headers of the context, the volume, the pyramid, the TF, the camera,
+ * the shading, the CPU state, the classification, the distance map, the
+ * worker pool and the frame (per-frame constants, rays, sampling kernels
+ * and the marching loop's interface), in one include; the renderer object
+ * (private to these three files: the public header declares it opaque)
+ * and the functions they share.
  */
 #ifndef EC_RENDER_INTERNAL_H
 #define EC_RENDER_INTERNAL_H
@@ -20,5 +22,73 @@
 #include "distance.h"
 #include "pool.h"
 #include "frame.h"
+
+struct ec_render {
+    ec_ctx *ctx;
+    const ec_pyramid *pyr;
+    const ec_volume *vol;
+    int32_t w, h;
+    uint32_t outputs, methods;
+    int32_t n_threads;
+    float *rgba, *z, *s, *a;   /* the outputs written: own or the caller's */
+    float *own[4];         /* the renderer's own rgba, z, s, a buffers */
+    size_t rs[4];          /* row strides of rgba, z, s, a in floats */
+    float *dv, *db;
+    float *sb, *sbdir, *sbtile; /* progressive: the start buffer, its
+                              per-pixel slab inputs and its tile bounds */
+    uint8_t *sbdirty;
+    int32_t *kfirst;
+    ec__class cls;
+    ec__dist dist;         /* distance map, allocated for EC_DISTANCE */
+    int dist_valid;        /* the map matches the current classification */
+    double classify_ms;    /* classification time of the current frame */
+    /* TF */
+    float *tf_raw, *tf_table, *tf_tmp;
+    float *tf_alpha2;      /* opacity pairs of the corrected table */
+    int32_t tf_m;
+    float tf_lo, tf_hi, tf_lref;
+    double tf_dt;          /* step the table is corrected for; 0 none */
+    int class_valid;
+    ec__pool *pool;
+    ec__wstats *ws;
+    float *rowdirs;        /* per worker: 6 planes of a row's directions */
+    ec__frame fr;
+    int32_t busy;          /* in use: a call is running on it (atomic) */
+    size_t bytes;          /* held, without the TF tables */
+    size_t tf_bytes;       /* held by the TF tables */
+    char msg[EC_MSG_SIZE];
+};
+
+#define R_FAIL(r, st, ...) ec__fail((r)->ctx, (r)->msg, (st), __VA_ARGS__)
+
+/* A one-time cost, reported as > 0 even below the clock's resolution so
+ * that the stats say which frame paid it. */
+static inline double ec__positive_ms(double ms)
+{
+    return ms > 1e-6 ? ms : 1e-6;
+}
+
+/* frame_setup.c */
+/* The settings as ec_render_run reads them (NULL: defaults). */
+ec_status ec__copy_settings(ec_render *r, const ec_settings *settings,
+                            ec_settings *st);
+/* Checks the settings against the renderer and the camera *cam (already
+ * set up). Writes nothing but the error message: r->fr is not touched. */
+ec_status ec__validate_settings(ec_render *r, const ec_settings *st,
+                                const ec__camera *cam);
+/* Sets up r->fr for a frame: the camera, then the settings are checked
+ * and the frame's values derived in a fixed order. */
+ec_status ec__setup_frame(ec_render *r, const ec_camera *cam,
+                          const ec_settings *st);
+/* The corridor cap of neighbours o pixels apart (docs/ALGORITHM.md,
+ * Lemma 2). */
+double ec__corridor_cap(const ec__frame *fr, double o);
+
+/* levels.c */
+/* ec_render_run with the renderer taken: the frame set up, then its
+ * levels rendered. */
+ec_status ec__run_locked(ec_render *r, const ec_camera *cam,
+                         const ec_settings *settings, ec_level_fn fn,
+                         void *user, ec_frame_stats *stats);
 
 #endif /* EC_RENDER_INTERNAL_H */

@@ -3,11 +3,12 @@
  * The sampling kernels written once over a vector abstraction, included by
  * simd/sse41.c (4 lanes) and simd/avx2.c (8 lanes) after they define the
  * V* macros below. Each lane performs exactly the scalar reference's
- * operations in the same order (ec__sample_ty, ec__tf_eval and shade_ty
- * in march.c): truncation for floor, compare-and-blend for every clamp
- * (never min/max, whose choice on ties and signed zeros differs), no fused
- * multiply-add, correctly rounded division and square root. So every ISA
- * gives the scalar path's bits, which the tests check.
+ * operations in the same order (ec__sample_ty, ec__tf_eval and
+ * ec__shade_ty in shade.h, the scalar kernels of simd/scalar.c):
+ * truncation for floor, compare-and-blend for every clamp (never min/max,
+ * whose choice on ties and signed zeros differs), no fused multiply-add,
+ * correctly rounded division and square root. So every ISA gives the
+ * scalar path's bits, which the tests check.
  *
  * Gathers read 32 bits at a byte offset (int32) from the volume:
  *   u16/i16: the voxel pair (i, i+1) of a row, low half first;
@@ -286,7 +287,7 @@ EC_INLINE uint32_t ksample_ty(const ec__frame *fr, const ec__ray *r,
     return mask & ((1u << n) - 1u);
 }
 
-/* c^e by squaring (spec_pow in march.c) for a small integer e. */
+/* c^e by squaring (ec__spec_pow in shade.h) for a small integer e. */
 EC_INLINE VF kpow_int(VF c, int32_t n)
 {
     VF r = VF_SET1(1.0f), b = c;
