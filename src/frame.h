@@ -130,6 +130,8 @@ typedef struct ec__frame {
     double sb_margin[3];   /* widening of the blocks' boxes, in cells */
     double sb_edge[3][3];  /* a widened block's edge along axis a, seen
                               along r, u' and f */
+    double sb_corner[8][3]; /* a widened block's 8 corners from its lower
+                              corner, along r, u' and f */
     double sb_half[3];     /* a widened block's centre from its lower
                               corner, along r, u' and f */
     double sb_plane[4];    /* the view's slopes along r and u' (widened)

@@ -282,7 +282,10 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     fr->sb = r->sb;
     fr->sbdir = r->sbdir;
     fr->sbtile = r->sbtile;
-    fr->sbrow = r->sbtile + (size_t)((r->w + 7) / 8) * (size_t)((r->h + 7) / 8);
+    /* the rows' bounds follow the tiles' (none without EC_PROGRESSIVE) */
+    fr->sbrow = r->sbtile ? r->sbtile + (size_t)((r->w + 7) / 8) *
+                                        (size_t)((r->h + 7) / 8)
+                          : NULL;
     fr->sbdirty = r->sbdirty;
     fr->sb_valid = 0;
     fr->kfirst = r->kfirst;

@@ -182,19 +182,13 @@ static int raster_block(const ec__frame *fr, const int32_t q[3],
         px0 = py0 = INFINITY;
         px1 = py1 = -INFINITY;
         for (cn = 0; cn < 8; cn++) {
-            double cx = X, cy = Y, cz = Z, px, py;
-            for (a = 0; a < 3; a++)
-                if (cn >> a & 1) {
-                    cx += fr->sb_edge[a][0];
-                    cy += fr->sb_edge[a][1];
-                    cz += fr->sb_edge[a][2];
-                }
-            px = cx / cz;
-            py = cy / cz;
-            if (px < px0) px0 = px;
-            if (px > px1) px1 = px;
-            if (py < py0) py0 = py;
-            if (py > py1) py1 = py;
+            const double *o = fr->sb_corner[cn];
+            double iz = 1.0 / (Z + o[2]);
+            double px = (X + o[0]) * iz, py = (Y + o[1]) * iz;
+            px0 = px < px0 ? px : px0;
+            px1 = px > px1 ? px : px1;
+            py0 = py < py0 ? py : py0;
+            py1 = py > py1 ? py : py1;
         }
     } else {
         /* it reaches the eye's plane: its points ahead (0 < Z <= zhi)
@@ -426,6 +420,17 @@ int ec__startbuf_margins(ec__frame *fr)
         fr->sb_edge[a][0] = e * (double)c->r[a];
         fr->sb_edge[a][1] = e * (double)c->u[a];
         fr->sb_edge[a][2] = e * (double)c->f[a];
+    }
+    /* the 8 corners of a widened block from its lower corner */
+    {
+        int cn;
+        for (cn = 0; cn < 8; cn++)
+            for (i = 0; i < 3; i++) {
+                double o = 0.0;
+                for (a = 0; a < 3; a++)
+                    if (cn >> a & 1) o += fr->sb_edge[a][i];
+                fr->sb_corner[cn][i] = o;
+            }
     }
     /* a point in front of the eye's plane by less than this may project
      * anywhere; pixels of a rectangle are widened by sb_px */
