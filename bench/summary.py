@@ -137,9 +137,11 @@ def main():
             w("Samples per pixel are the same in every configuration: "
               "from each ray's start the cell test passes every sample in a "
               "transparent cell and evaluates from the first that is not, "
-              "whatever Ns and the leaf size (docs/ALGORITHM.md section 4), "
-              "so the times differ only by the cost of the corridors, the "
-              "block jumps and the cell tests, not by samples.\n")
+              "whatever Ns and the leaf size (docs/ALGORITHM.md sections 4 "
+              "and 4a), so the times differ only by the cost of the start "
+              "buffer (a larger leaf: fewer, larger blocks and a looser "
+              "start), the cell tests and, with Ns, the levels, not by "
+              "samples.\n")
         best = min(rs, key=lambda r: float(r["total_med"]))
         w(f"Fastest here: leaf {best['leaf']}, Ns {best['ns']} "
           f"({fnum(best['total_med'])} ms). Pixels differing from brute "

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 """Peer benchmark: endocast against VTK's CPU ray caster.
 
-Renders the same scenes as bench/run.sh (the bronchus and colon phantoms of
+Renders the same scenes as bench/run.sh (the bronchus, colon and tube phantoms of
 endocast-phantom, and the real chest CT when ../shared/data has it) with
 vtkFixedPointVolumeRayCastMapper and with build/endocast-render, on the same
 cameras, image size, field of view, sample distance, transfer function and
@@ -422,7 +422,7 @@ def machine_info():
 def scenes_from_args(args):
     ph = args.phantoms
     out = []
-    for name in ("bronchus", "colon"):
+    for name in ("bronchus", "colon", "tube"):
         out.append({"name": name, "volume": os.path.join(ph, name + ".nrrd"),
                     "path": os.path.join(ph, name + ".path"),
                     "tf": os.path.join(ph, name + ".tf"), "step": None,
@@ -471,7 +471,7 @@ def main():
     gl = None
     with tempfile.TemporaryDirectory(prefix="ec_vtk_") as tmp:
         for sc in scenes_from_args(args):
-            if sc["name"] in ("bronchus", "colon") and not os.path.exists(sc["volume"]):
+            if sc["name"] in ("bronchus", "colon", "tube") and not os.path.exists(sc["volume"]):
                 subprocess.run([phantom_tool, sc["name"], args.phantoms], check=True,
                                stdout=subprocess.DEVNULL)
             if not os.path.exists(sc["volume"]):
