@@ -192,6 +192,11 @@ $(O)/pic/src/io/%.o: src/io/%.cc include/ec_io.h include/endocast.h src/io/io_in
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXX_FLAGS) -fPIC -c $< -o $@
 
+# ray.c's row loops select on quotients: without -fno-trapping-math gcc 12
+# does not vectorise them (no value changes: the option only lets a
+# division run where its exception flags could be raised).
+$(O)/obj/src/ray.o $(O)/pic/src/ray.o: ALL_CFLAGS += -fno-trapping-math
+
 # Only the kernel files get ISA flags (no -mfma: every path rounds alike).
 $(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
 $(O)/obj/src/simd/avx2.o $(O)/pic/src/simd/avx2.o: SIMD_FLAGS := -mavx2

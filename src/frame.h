@@ -187,13 +187,16 @@ enum {
 };
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
-/* The same from the ray's unit direction d and ud = d / s. */
+/* The same from the ray's unit direction d, ud = d / s and kb, a bound
+ * below which every sample is inside the domain (ec__row_dirs), or, with
+ * kb < 0, a bound of its own. */
 void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
-                       const float ud[3], ec__ray *ray);
+                       const float ud[3], float kb, ec__ray *ray);
 /* d and ud = d / s of the pixels x0 + i step, i < n, of row y, with
- * ec__camera_dir's float operations (the same bits), in one loop without
- * a branch that the compiler vectorises: out holds 6 planes of n floats,
- * d[0..2] then ud[0..2]. */
+ * ec__camera_dir's float operations (the same bits), and the rays' exit
+ * bounds for ec__ray_setup_dir, in loops without a branch that the
+ * compiler vectorises: out holds 7 planes of n floats, d[0..2], ud[0..2],
+ * then the bounds. */
 void ec__row_dirs(const ec__frame *fr, int32_t y, int32_t x0, int32_t step,
                   int32_t n, float *out);
 /* The ray's exact exit k_out (searched once, then kept). */

@@ -113,8 +113,8 @@ static double paper_depth(const ec__frame *fr, size_t i)
 }
 
 static void cast_pixel(const level_job *job, int32_t x, int32_t y,
-                       const float d[3], const float ud[3], ec__shadeq *sq,
-                       ec__wstats *ws)
+                       const float d[3], const float ud[3], float kb,
+                       ec__shadeq *sq, ec__wstats *ws)
 {
     const ec__frame *fr = &job->r->fr;
     size_t i = (size_t)y * (size_t)fr->w + (size_t)x;
@@ -123,7 +123,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
     ec__ray ray;
     ec__ray_out o;
     int32_t k0 = 0;
-    ec__ray_setup_dir(fr, d, ud, &ray);
+    ec__ray_setup_dir(fr, d, ud, kb, &ray);
     switch (fr->method) {
     case EC_BRUTE:
         ec__march(fr, &ray, 0, 0, dst, sq, &o);
@@ -221,7 +221,7 @@ static void row_job(void *arg, int32_t worker, int32_t item)
          * all in one loop */
         const int32_t x0 = skip_even ? s : 0, step = skip_even ? 2 * s : s;
         const int32_t n = x0 < r->w ? (r->w - 1 - x0) / step + 1 : 0;
-        float *dirs = r->rowdirs + (size_t)worker * 6 * (size_t)r->w;
+        float *dirs = r->rowdirs + (size_t)worker * 7 * (size_t)r->w;
         int32_t i;
         ec__row_dirs(&r->fr, y, x0, step, n, dirs);
         for (i = 0, x = x0; i < n; i++, x += step) {
@@ -232,7 +232,7 @@ static void row_job(void *arg, int32_t worker, int32_t item)
             ud[0] = dirs[3 * n + i];
             ud[1] = dirs[4 * n + i];
             ud[2] = dirs[5 * n + i];
-            cast_pixel(job, x, y, d, ud, &q, &row);
+            cast_pixel(job, x, y, d, ud, dirs[6 * n + i], &q, &row);
         }
     }
     ec__shadeq_flush(&r->fr, &q);

@@ -148,6 +148,46 @@ int32_t ec__ray_exit(const ec__frame *fr, ec__ray *ray)
     return ray->k_out;
 }
 
+/* Plane 6 of ec__row_dirs: per ray, a bound below which every sample is
+ * inside the domain on every axis (ec__ray_setup_dir's ksafe), from the
+ * exit estimate g = (face - ue) / (ud dt) of each axis in float, less its
+ * margin: the section 0 bound u_err / |ud dt| + 2, the three roundings of
+ * g (relative 3 * 2^-24, taken as 2^-20 of |g|), 2 more for the rounding
+ * of the difference and a relative 2^-16 on the first term. An axis with
+ * ud = 0 bounds nothing (ec__ray_setup_dir decides a ray parallel to its
+ * faces); one whose ud dt is below 1e-20 in magnitude gives 0, so that the
+ * exit is searched at once. Selects only, no division by 0; ray.c is
+ * built with -fno-trapping-math (the Makefile), without which gcc 12
+ * takes no loop whose selects read a quotient several lanes at once (the
+ * same values either way: the option only lets a division be executed
+ * where its exceptions could be raised). */
+static void row_exit_bounds(const ec__frame *fr, int32_t n, float *out)
+{
+    const size_t m = (size_t)n;
+    const float kmax = (float)(fr->k_tmax + 1), dt = fr->dt;
+    float *restrict kb = out + 6 * m;
+    int32_t i;
+    int a;
+    for (i = 0; i < n; i++) kb[i] = kmax;
+    for (a = 0; a < 3; a++) {
+        const float *restrict e = out + (size_t)(3 + a) * m;
+        const float hi = (float)(fr->n[a] - 1) - fr->ue[a];
+        const float lo = 0.0f - fr->ue[a];
+        const float ue = (float)(fr->u_err[a] * (1.0 + 1.0 / 65536.0));
+        for (i = 0; i < n; i++) {
+            float u = e[i], p = u * dt;
+            float pp = p + (p < 0.0f ? -1e-30f : 1e-30f);
+            float ap = pp < 0.0f ? -pp : pp;
+            float g = (u > 0.0f ? hi : lo) / pp;
+            float ag = g < 0.0f ? -g : g;
+            float c = g - (ue / ap + 4.0f + ag * (1.0f / 1048576.0f));
+            c = ap < 1e-20f ? 0.0f : c;
+            c = u != 0.0f ? c : kmax;
+            kb[i] = c < kb[i] ? c : kb[i];
+        }
+    }
+}
+
 void ec__row_dirs(const ec__frame *fr, int32_t y, int32_t x0, int32_t step,
                   int32_t n, float *out)
 {
@@ -180,6 +220,7 @@ void ec__row_dirs(const ec__frame *fr, int32_t y, int32_t x0, int32_t step,
     for (i = 0; i < n; i++) e0[i] = d0[i] / s0;
     for (i = 0; i < n; i++) e1[i] = d1[i] / s1;
     for (i = 0; i < n; i++) e2[i] = d2[i] / s2;
+    row_exit_bounds(fr, n, out);
 }
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
@@ -188,14 +229,15 @@ void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
     int a;
     ec__camera_dir(&fr->cam, x, y, d);
     for (a = 0; a < 3; a++) ud[a] = d[a] / fr->vol->s[a];
-    ec__ray_setup_dir(fr, d, ud, ray);
+    ec__ray_setup_dir(fr, d, ud, -1.0f, ray);
 }
 
 void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
-                       const float ud[3], ec__ray *ray)
+                       const float ud[3], float kb, ec__ray *ray)
 {
     int32_t kin = 0, ksafe = fr->k_tmax + 1;
     int a;
+    if (kb >= 0.0f) ksafe = (int32_t)kb;
     for (a = 0; a < 3; a++) {
         ray->d[a] = d[a];
         ray->ue[a] = fr->ue[a];
@@ -216,10 +258,13 @@ void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
             }
             continue;
         }
-        exit_estimate(fr, ray, a, &gx, &dx);
-        /* every sample before gx - dx is inside on this axis */
-        if (gx - dx < (double)ksafe)
-            ksafe = gx - dx > 0.0 ? (int32_t)(gx - dx) : 0;
+        if (kb < 0.0f) {
+            /* no bound from the row: every sample before gx - dx is
+             * inside on this axis */
+            exit_estimate(fr, ray, a, &gx, &dx);
+            if (gx - dx < (double)ksafe)
+                ksafe = gx - dx > 0.0 ? (int32_t)(gx - dx) : 0;
+        }
         /* an eye inside the domain (every endoscopic camera) has sample 0
          * inside on each axis, and no search for where the ray enters;
          * the guess (where the exact search starts) only where there is

@@ -208,7 +208,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->ws = (ec__wstats *)ec__calloc(&tc, (size_t)r->n_threads,
                                          sizeof(ec__wstats));
     if (!b.over)
-        r->rowdirs = (float *)ec__calloc(&tc, (size_t)r->n_threads * 6,
+        r->rowdirs = (float *)ec__calloc(&tc, (size_t)r->n_threads * 7,
                                          (size_t)r->w * sizeof(float));
     if (((d.outputs & EC_OUT_RGBA) && !r->rgba) ||
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||

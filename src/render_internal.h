@@ -51,7 +51,8 @@ struct ec_render {
     int class_valid;
     ec__pool *pool;
     ec__wstats *ws;
-    float *rowdirs;        /* per worker: 6 planes of a row's directions */
+    float *rowdirs;        /* per worker: 7 planes of a row's rays
+                              (ec__row_dirs) */
     ec__frame fr;
     int32_t busy;          /* in use: a call is running on it (atomic) */
     size_t bytes;          /* held, without the TF tables */
