@@ -507,7 +507,9 @@ typedef int32_t (*ec_level_fn)(void *user, const ec_level_info *info);
  * the distance map (EC_DISTANCE in the mask) here, and starts desc->n_threads - 1 worker threads that live until destroy.
  * With EC_PROGRESSIVE in the mask this includes its start buffer: 20
  * bytes a pixel and 5 bytes per 8x8 pixel tile, plus one bit per leaf
- * block with the cell bits (docs/ALGORITHM.md section 4a). */
+ * block with the cell bits (docs/ALGORITHM.md section 4a). Every renderer
+ * also holds, per thread, 28 bytes per image column for the rays of the
+ * row it casts. */
 EC_API ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                                   const ec_render_desc *desc,
                                   ec_render **out);
