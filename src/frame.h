@@ -188,8 +188,8 @@ enum {
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray);
 /* The same from the ray's unit direction d, ud = d / s and kb, a bound
- * below which every sample is inside the domain (ec__row_dirs), or, with
- * kb < 0, a bound of its own. */
+ * below which every sample is inside the domain: plane 6 of
+ * ec__row_dirs, whose planes hold all three. */
 void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
                        const float ud[3], float kb, ec__ray *ray);
 /* d and ud = d / s of the pixels x0 + i step, i < n, of row y, with

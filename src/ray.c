@@ -225,19 +225,18 @@ void ec__row_dirs(const ec__frame *fr, int32_t y, int32_t x0, int32_t step,
 
 void ec__ray_setup(const ec__frame *fr, int32_t x, int32_t y, ec__ray *ray)
 {
-    float d[3], ud[3];
-    int a;
-    ec__camera_dir(&fr->cam, x, y, d);
-    for (a = 0; a < 3; a++) ud[a] = d[a] / fr->vol->s[a];
-    ec__ray_setup_dir(fr, d, ud, -1.0f, ray);
+    /* a row of one pixel: the same loops as the frame's rows */
+    float p[7];
+    ec__row_dirs(fr, y, x, 1, 1, p);
+    ec__ray_setup_dir(fr, p, p + 3, p[6], ray);
 }
 
 void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
                        const float ud[3], float kb, ec__ray *ray)
 {
-    int32_t kin = 0, ksafe = fr->k_tmax + 1;
+    const int32_t ksafe = kb > 0.0f ? (int32_t)kb : 0;
+    int32_t kin = 0;
     int a;
-    if (kb >= 0.0f) ksafe = (int32_t)kb;
     for (a = 0; a < 3; a++) {
         ray->d[a] = d[a];
         ray->ue[a] = fr->ue[a];
@@ -248,7 +247,7 @@ void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
                          ? 1.0 / ((double)ray->ud[a] * (double)fr->dt) : 0.0;
     }
     for (a = 0; a < 3; a++) {
-        double ue = ray->ue[a], top = (double)(fr->n[a] - 1), gx, dx;
+        double ue = ray->ue[a], top = (double)(fr->n[a] - 1);
         if (ray->ud[a] == 0.0f) {
             if (!(ue >= 0.0 && ue <= top)) {
                 /* parallel to this axis's faces, outside them: no sample */
@@ -257,13 +256,6 @@ void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
                 return;
             }
             continue;
-        }
-        if (kb < 0.0f) {
-            /* no bound from the row: every sample before gx - dx is
-             * inside on this axis */
-            exit_estimate(fr, ray, a, &gx, &dx);
-            if (gx - dx < (double)ksafe)
-                ksafe = gx - dx > 0.0 ? (int32_t)(gx - dx) : 0;
         }
         /* an eye inside the domain (every endoscopic camera) has sample 0
          * inside on each axis, and no search for where the ray enters;
