@@ -28,16 +28,17 @@ struct ec__ray;
  * worker, in the order they were composited. Lane j is sample k[j] of the
  * ray in slot s = slot[j]: voxel-space eye ue[.][s], direction ud[.][s],
  * unit world direction d[.][s] (a ray takes the next slot when its first
- * sample of this batch is queued). Its colour, times w[j], is added to
- * dst[j][0..2] (the ray's pixel). Lanes n .. EC__BATCH-1 repeat lane n-1
- * when the queue is shaded, so kernels read whole vectors. */
+ * sample of this batch is queued; a ray's lanes are consecutive). Its
+ * colour, times w[j], is added to dst[s][0..2] (the ray's pixel). Lanes
+ * n .. EC__BATCH-1 repeat lane n-1 when the queue is shaded, so kernels
+ * read whole vectors. */
 typedef struct ec__shadeq {
     int32_t n, n_slots;
     const void *last;      /* the pixel (dst) of slot n_slots - 1 */
     int32_t k[EC__BATCH], slot[EC__BATCH];
     float val[EC__BATCH], w[EC__BATCH];
     float ue[3][EC__BATCH], ud[3][EC__BATCH], d[3][EC__BATCH];
-    float *dst[EC__BATCH];
+    float *dst[EC__BATCH];  /* per slot */
 } ec__shadeq;
 
 /* Index of the lowest set bit of x != 0 (the march's lanes, the cell

@@ -46,12 +46,13 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
         q->slot[j] = q->slot[n - 1];
     }
     fr->kern->shade(fr, q, rgb);
-    /* a ray's consecutive lanes (a run of one pixel) are added in
-     * registers and the pixel is written once a run: the same additions
-     * in the same order, without a store and a load of the pixel between
-     * two of them on the chain of its sum */
+    /* a ray's lanes are consecutive (a run of one slot): they are added
+     * in registers and its pixel is written once a run, the same
+     * additions in the same order without a store and a load of the
+     * pixel between two of them on the chain of its sum */
     for (j = 0; j < n;) {
-        float *p = q->dst[j];
+        const int32_t s = q->slot[j];
+        float *p = q->dst[s];
         float c0 = p[0], c1 = p[1], c2 = p[2];
         do {
             const float w = q->w[j];
@@ -59,7 +60,7 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
             c1 += w * rgb[EC__BATCH + j];
             c2 += w * rgb[2 * EC__BATCH + j];
             j++;
-        } while (j < n && q->dst[j] == p);
+        } while (j < n && q->slot[j] == s);
         p[0] = c0;
         p[1] = c1;
         p[2] = c2;
@@ -85,6 +86,7 @@ static inline int32_t queue_ray(ec__shadeq *q, const ec__ray *r, float *dst)
     q->d[0][s] = r->d[0];
     q->d[1][s] = r->d[1];
     q->d[2][s] = r->d[2];
+    q->dst[s] = dst;
     q->last = dst;
     return s;
 }
@@ -111,7 +113,6 @@ static inline int32_t composite_batch(const ec__frame *fr, ec__shadeq *q,
             q->k[n] = k + l;
             q->val[n] = val[l];
             q->w[n] = w;
-            q->dst[n] = dst;
             q->slot[n] = s;
             if (++n == EC__BATCH) {
                 q->n = n;
@@ -253,8 +254,10 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             /* opacity alone decides where the ray stops; the samples up
              * to there are queued for shading, and the queue is shaded in
              * full batches, its colours added in sample order */
-            stop = composite_batch(fr, q, r, dst, k, mask, val, alpha,
-                                   &acc_a, colour);
+            stop = colour ? composite_batch(fr, q, r, dst, k, mask, val,
+                                            alpha, &acc_a, 1)
+                          : composite_batch(fr, q, r, dst, k, mask, val,
+                                            alpha, &acc_a, 0);
         }
         if (stop >= 0) {
             samples += (uint32_t)stop + 1u;
