@@ -36,7 +36,7 @@ typedef struct ec__shadeq {
     int32_t n, n_slots;
     const void *last;      /* the pixel (dst) of slot n_slots - 1 */
     int32_t k[EC__BATCH], slot[EC__BATCH];
-    float val[EC__BATCH], w[EC__BATCH];
+    float x[EC__BATCH], w[EC__BATCH];   /* TF coordinate, weight */
     float ue[3][EC__BATCH], ud[3][EC__BATCH], d[3][EC__BATCH];
     float *dst[EC__BATCH];  /* per slot */
 } ec__shadeq;
@@ -232,8 +232,7 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q);
  * at which early termination stops the ray, or m. */
 int32_t ec__composite_double(const ec__frame *fr, const ec__ray *r,
                              int32_t k0, int32_t m, const int32_t *lane,
-                             const float *val, unsigned flags,
-                             double accd[4]);
+                             unsigned flags, double accd[4]);
 /* Corridor length of a ray from t0 (docs/ALGORITHM.md): the t at which
  * it first enters a leaf block whose 3x3x3 block neighbourhood is not all
  * transparent, or cap. */

@@ -42,7 +42,7 @@ void ec__shadeq_flush(const ec__frame *fr, ec__shadeq *q)
     if (n == 0) return;
     for (j = n; j < EC__BATCH; j++) {
         q->k[j] = q->k[n - 1];
-        q->val[j] = q->val[n - 1];
+        q->x[j] = q->x[n - 1];
         q->slot[j] = q->slot[n - 1];
     }
     fr->kern->shade(fr, q, rgb);
@@ -92,14 +92,15 @@ static inline int32_t queue_ray(ec__shadeq *q, const ec__ray *r, float *dst)
 }
 
 /* Composites the non-empty samples of a batch at k (bit i of mask:
- * sample k + i, opacity alpha[i], value val[i]) onto opacity *acc_a, in
+ * sample k + i, opacity alpha[i], TF coordinate tx[i]) onto opacity
+ * *acc_a, in
  * order, up to the one that reaches a_stop, and queues them for shading
  * when colour is set (the same operations as ec__composite). Returns the
  * lane of the sample the ray stops at, or -1 if it goes on. */
 static inline int32_t composite_batch(const ec__frame *fr, ec__shadeq *q,
                                       const ec__ray *r, float *dst,
                                       int32_t k, uint32_t mask,
-                                      const float *val, const float *alpha,
+                                      const float *tx, const float *alpha,
                                       float *acc_a, int colour)
 {
     const float a_stop = fr->a_stop;
@@ -111,7 +112,7 @@ static inline int32_t composite_batch(const ec__frame *fr, ec__shadeq *q,
         a += w;
         if (colour) {
             q->k[n] = k + l;
-            q->val[n] = val[l];
+            q->x[n] = tx[l];
             q->w[n] = w;
             q->slot[n] = s;
             if (++n == EC__BATCH) {
@@ -167,7 +168,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
     o->k_dblock = -1;
     o->k_stop = -1;
     for (;;) {
-        float val[EC__BATCH_MAX], alpha[EC__BATCH_MAX];
+        float tx[EC__BATCH_MAX], alpha[EC__BATCH_MAX];
         int32_t n, len, stop;
         uint32_t mask;
         if (!exact && k >= k_out - EC__BATCH_MAX) {
@@ -228,7 +229,7 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
         if (o->s == INFINITY) o->s = ec__sample_t(fr, k);
         len = was_empty ? EC__BATCH_MAX : EC__BATCH;
         n = k_out - k < len ? k_out - k : len;
-        mask = kern->sample(fr, r, k, n, val, alpha);
+        mask = kern->sample(fr, r, k, n, tx, alpha);
         was_empty = mask == 0;
         if (mask == 0) {
             samples += (uint32_t)n;
@@ -248,15 +249,15 @@ void ec__march(const ec__frame *fr, const ec__ray *r, int32_t k_start,
             int32_t lane[EC__BATCH_MAX], m, j;
             for (m = 0; mask; mask &= mask - 1u)
                 lane[m++] = ec__lowest_bit(mask);
-            j = ec__composite_double(fr, r, k, m, lane, val, flags, accd);
+            j = ec__composite_double(fr, r, k, m, lane, flags, accd);
             stop = j < m ? lane[j] : -1;
         } else {
             /* opacity alone decides where the ray stops; the samples up
              * to there are queued for shading, and the queue is shaded in
              * full batches, its colours added in sample order */
-            stop = colour ? composite_batch(fr, q, r, dst, k, mask, val,
+            stop = colour ? composite_batch(fr, q, r, dst, k, mask, tx,
                                             alpha, &acc_a, 1)
-                          : composite_batch(fr, q, r, dst, k, mask, val,
+                          : composite_batch(fr, q, r, dst, k, mask, tx,
                                             alpha, &acc_a, 0);
         }
         if (stop >= 0) {

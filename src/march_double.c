@@ -192,8 +192,7 @@ static void light_d(const ec__shade *sh, const double g[3], const float d[3],
  * m. */
 int32_t ec__composite_double(const ec__frame *fr, const ec__ray *r,
                              int32_t k0, int32_t m, const int32_t *lane,
-                             const float *val, unsigned flags,
-                             double accd[4])
+                             unsigned flags, double accd[4])
 {
     const ec_volume *v = fr->vol;
     const int nearest = fr->interp == EC_INTERP_NEAREST;
@@ -205,7 +204,7 @@ int32_t ec__composite_double(const ec__frame *fr, const ec__ray *r,
         u[1] = ec__coord(r, 1, t);
         u[2] = ec__coord(r, 2, t);
         if (nearest) {
-            tf_eval_d(fr, (double)val[lane[j]], c);
+            tf_eval_d(fr, (double)ec__nearest_ty(v, v->type, u), c);
         } else {
             double ud[3];
             ud[0] = u[0];

@@ -53,10 +53,10 @@ static inline int32_t ec__tf_index(const ec__tfmap *t, float x)
     return mi;
 }
 
-/* Interpolated corrected RGBA of scalar v (SPEC 2). */
-static inline void ec__tf_eval(const ec__tfmap *t, float v, float out[4])
+/* Interpolated corrected RGBA at TF coordinate x = ec__tf_x(t, v) of a
+ * scalar v (SPEC 2): the samplers give x, the shading reads it. */
+static inline void ec__tf_eval_x(const ec__tfmap *t, float x, float out[4])
 {
-    float x = ec__tf_x(t, v);
     int32_t mi = ec__tf_index(t, x);
     float w = x - (float)mi, w1 = 1.0f - w;
     const float *e0 = t->table + 4 * (size_t)mi, *e1 = e0 + 4;
@@ -66,15 +66,26 @@ static inline void ec__tf_eval(const ec__tfmap *t, float v, float out[4])
     out[3] = w1 * e0[3] + w * e1[3];
 }
 
-/* The corrected opacity of scalar v alone: channel 3 of ec__tf_eval, by
- * the same operations. */
-static inline float ec__tf_alpha(const ec__tfmap *t, float v)
+/* The corrected opacity at TF coordinate x alone: channel 3 of
+ * ec__tf_eval_x, by the same operations. */
+static inline float ec__tf_alpha_x(const ec__tfmap *t, float x)
 {
-    float x = ec__tf_x(t, v);
     int32_t mi = ec__tf_index(t, x);
     float w = x - (float)mi, w1 = 1.0f - w;
     const float *e0 = t->table + 4 * (size_t)mi;
     return w1 * e0[3] + w * e0[7];
+}
+
+/* Interpolated corrected RGBA of scalar v (SPEC 2). */
+static inline void ec__tf_eval(const ec__tfmap *t, float v, float out[4])
+{
+    ec__tf_eval_x(t, ec__tf_x(t, v), out);
+}
+
+/* The corrected opacity of scalar v alone. */
+static inline float ec__tf_alpha(const ec__tfmap *t, float v)
+{
+    return ec__tf_alpha_x(t, ec__tf_x(t, v));
 }
 
 #endif /* EC_TF_H */

@@ -21,13 +21,14 @@ struct ec__shadeq;
  * lane by lane, exactly the scalar reference's operations (SPEC 1, 2, 4),
  * so every ISA gives the same bits. */
 typedef struct ec__kern {
-    /* Trilinear value and corrected opacity of samples k0 .. k0+n-1
-     * (1 <= n <= EC__BATCH_MAX, all inside the domain): val[i], alpha[i];
-     * returns the mask of the non-empty ones (bit i: alpha[i] != 0). */
+    /* TF coordinate (ec__tf_x of the interpolated value) and corrected
+     * opacity of samples k0 .. k0+n-1 (1 <= n <= EC__BATCH_MAX, all
+     * inside the domain): tx[i], alpha[i]; returns the mask of the
+     * non-empty ones (bit i: alpha[i] != 0). */
     uint32_t (*sample)(const struct ec__frame *fr, const struct ec__ray *r,
-                       int32_t k0, int32_t n, float *val, float *alpha);
+                       int32_t k0, int32_t n, float *tx, float *alpha);
     /* Colour of the q->n queued samples (1 <= n <= EC__BATCH, lanes up
-     * to EC__BATCH filled): TF colour of q->val[j], shaded when
+     * to EC__BATCH filled): TF colour at q->x[j], shaded when
      * fr->shade.on with the gradient fr->gradient; rgb[c * EC__BATCH + j]. */
     void (*shade)(const struct ec__frame *fr, const struct ec__shadeq *q,
                   float *rgb);

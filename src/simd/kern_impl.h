@@ -172,16 +172,20 @@ EC_INLINE VF ktri(const ec_volume *v, const int32_t type, VF ux, VF uy,
     }
 }
 
-/* TF position of values (ec__tf_x, ec__tf_index): entry byte offset
- * 16 * m and weight w. */
-EC_INLINE void ktf_pos(const ec__tfmap *t, VF val, VI *eoff, VF *w)
+/* TF coordinate of values (ec__tf_x). */
+EC_INLINE VF ktf_x(const ec__tfmap *t, VF val)
 {
     const VF zero = VF_SET1(0.0f), xmax = VF_SET1(t->xmax);
     VF x = VF_MUL(VF_SUB(val, VF_SET1(t->lo)), VF_SET1(t->scale));
-    VI m;
     x = VF_AND(VF_CMPGT(x, zero), x);          /* !(x > 0): +0 */
-    x = VF_BLEND(x, xmax, VF_CMPGT(x, xmax));
-    m = VI_MIN(VI_CVTT(x), VI_SET1(t->m - 2));
+    return VF_BLEND(x, xmax, VF_CMPGT(x, xmax));
+}
+
+/* TF position at coordinate x (ec__tf_index): entry byte offset 16 * m
+ * and weight w. */
+EC_INLINE void ktf_pos(const ec__tfmap *t, VF x, VI *eoff, VF *w)
+{
+    VI m = VI_MIN(VI_CVTT(x), VI_SET1(t->m - 2));
     *w = VF_SUB(x, VF_CVT(m));
     *eoff = VI_SLLI(m, 4);
 }
@@ -265,7 +269,7 @@ EC_INLINE kvec3 kcoord(const ec__frame *fr, const ec__ray *r, VI kk, VF *t)
 }
 
 EC_INLINE uint32_t ksample_ty(const ec__frame *fr, const ec__ray *r,
-                              int32_t k0, int32_t n, float *restrict val,
+                              int32_t k0, int32_t n, float *restrict tx,
                               float *restrict alpha, const int32_t type)
 {
     int32_t i;
@@ -273,13 +277,12 @@ EC_INLINE uint32_t ksample_ty(const ec__frame *fr, const ec__ray *r,
     for (i = 0; i < n; i += W) {
         /* lanes past n repeat the last sample: inside the domain */
         VI kk = VI_MIN(VI_ADD(VI_SET1(k0 + i), VIOTA), VI_SET1(k0 + n - 1));
-        VF t, v, w;
+        VF t, x, w, a;
         VI eo;
         kvec3 u = kcoord(fr, r, kk, &t);
-        v = ktri(fr->vol, type, u.x, u.y, u.z);
-        ktf_pos(&fr->tf, v, &eo, &w);
-        VF a;
-        VF_STORE(val + i, v);
+        x = ktf_x(&fr->tf, ktri(fr->vol, type, u.x, u.y, u.z));
+        ktf_pos(&fr->tf, x, &eo, &w);
+        VF_STORE(tx + i, x);
         a = ktf_alpha(&fr->tf, eo, w);
         VF_STORE(alpha + i, a);
         mask |= (uint32_t)VF_MASK(VF_CMPNEQ(a, VF_SET1(0.0f))) << i;
@@ -622,7 +625,7 @@ EC_INLINE void kshade_ty(const ec__frame *fr, const ec__shadeq *qu,
             else if (mode == EC_GRADIENT_CELL) kgrad_cell(v, type, u, g);
             else kgrad_field(v, type, u, g);
         }
-        ktf_pos(&fr->tf, VF_LOAD(qu->val + j), &eo, &w);
+        ktf_pos(&fr->tf, VF_LOAD(qu->x + j), &eo, &w);
         ktf_rgb(&fr->tf, eo, w, col);
         if (on) {
             VF rd[3], gg, pos, c, f, spec, f0;
@@ -797,12 +800,12 @@ static int32_t KNAME(opaque_cells)(const ec__frame *fr, const ec__ray *r,
 #define KDEFINE(name, type)                                                \
     static uint32_t KNAME(sample_##name)(const ec__frame *fr,              \
                                          const ec__ray *r, int32_t k0,     \
-                                         int32_t n, float *val,            \
+                                         int32_t n, float *tx,             \
                                          float *alpha)                     \
     {                                                                      \
-        if (KSMALL_OK(n)) return KSMALL(type)->sample(fr, r, k0, n, val,   \
+        if (KSMALL_OK(n)) return KSMALL(type)->sample(fr, r, k0, n, tx,    \
                                                       alpha);              \
-        return ksample_ty(fr, r, k0, n, val, alpha, type);                 \
+        return ksample_ty(fr, r, k0, n, tx, alpha, type);                  \
     }                                                                      \
     static void KNAME(shade_##name)(const ec__frame *fr,                  \
                                     const ec__shadeq *q, float *rgb)       \

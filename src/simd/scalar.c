@@ -20,10 +20,10 @@
 /* ----------------------------------------------------- scalar kernels */
 
 EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
-                                    int32_t k0, int32_t n, float *val,
+                                    int32_t k0, int32_t n, float *tx,
                                     float *alpha, const int32_t type)
 {
-    /* locals: the stores to val and alpha could otherwise alias the ray,
+    /* locals: the stores to tx and alpha could otherwise alias the ray,
      * the frame and the TF map, which would be reloaded every sample */
     const ec_volume *v = fr->vol;
     const ec__tfmap tf = fr->tf;
@@ -34,9 +34,9 @@ EC_INLINE uint32_t sample_scalar_ty(const ec__frame *fr, const ec__ray *r,
     for (i = 0; i < n; i++) {
         float t = (float)(k0 + i) * dt, a;     /* ec__sample_t */
         float x = ex + t * dx, y = ey + t * dy, z = ez + t * dz;
-        float val_i = ec__sample_ty(v, type, x, y, z);
-        a = ec__tf_alpha(&tf, val_i);
-        val[i] = val_i;
+        float x_i = ec__tf_x(&tf, ec__sample_ty(v, type, x, y, z));
+        a = ec__tf_alpha_x(&tf, x_i);
+        tx[i] = x_i;
         alpha[i] = a;
         /* opacity is never negative or NaN: > 0 is != 0, without the
          * unordered test */
@@ -84,7 +84,7 @@ EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__shadeq *q,
     for (j = 0; j < q->n; j++) {
         float t = ec__sample_t(fr, q->k[j]), u[3], d[3], c4[4], o[3];
         lane_pos(q, j, t, u, d);
-        ec__tf_eval(&fr->tf, q->val[j], c4);
+        ec__tf_eval_x(&fr->tf, q->x[j], c4);
         ec__shade_ty(fr->vol, type, fr->gradient, &fr->shade, u, d, t, c4, o);
         rgb[j] = o[0];
         rgb[EC__BATCH + j] = o[1];
@@ -94,10 +94,10 @@ EC_INLINE void shade_scalar_ty(const ec__frame *fr, const ec__shadeq *q,
 
 #define EC__SCALAR_KERN(name, type)                                        \
     static uint32_t sample_##name(const ec__frame *fr, const ec__ray *r,   \
-                                  int32_t k0, int32_t n, float *val,       \
+                                  int32_t k0, int32_t n, float *tx,        \
                                   float *alpha)                            \
     {                                                                      \
-        return sample_scalar_ty(fr, r, k0, n, val, alpha, type);           \
+        return sample_scalar_ty(fr, r, k0, n, tx, alpha, type);            \
     }                                                                      \
     static void shade_##name(const ec__frame *fr, const ec__shadeq *q,     \
                              float *rgb)                                   \
@@ -125,7 +125,7 @@ const ec__kern *ec__kern_scalar(int32_t type)
 /* Nearest interpolation: the value of the nearest voxel, its TF lookup,
  * and shading from the voxel-lattice gradient (ec__grad_nearest_f). */
 EC_INLINE uint32_t sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
-                                     int32_t k0, int32_t n, float *val,
+                                     int32_t k0, int32_t n, float *tx,
                                      float *alpha, const int32_t type)
 {
     int32_t i;
@@ -135,8 +135,8 @@ EC_INLINE uint32_t sample_nearest_ty(const ec__frame *fr, const ec__ray *r,
         u[0] = ec__coord(r, 0, t);
         u[1] = ec__coord(r, 1, t);
         u[2] = ec__coord(r, 2, t);
-        val[i] = ec__nearest_ty(fr->vol, type, u);
-        alpha[i] = ec__tf_alpha(&fr->tf, val[i]);
+        tx[i] = ec__tf_x(&fr->tf, ec__nearest_ty(fr->vol, type, u));
+        alpha[i] = ec__tf_alpha_x(&fr->tf, tx[i]);
         mask |= (uint32_t)(alpha[i] > 0.0f) << i;
     }
     return mask;
@@ -148,7 +148,7 @@ EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__shadeq *q,
     int32_t j;
     for (j = 0; j < q->n; j++) {
         float t = ec__sample_t(fr, q->k[j]), u[3], d[3], c4[4], o[3];
-        ec__tf_eval(&fr->tf, q->val[j], c4);
+        ec__tf_eval_x(&fr->tf, q->x[j], c4);
         if (fr->shade.on) {
             float g[3];
             lane_pos(q, j, t, u, d);
@@ -168,9 +168,9 @@ EC_INLINE void shade_nearest_ty(const ec__frame *fr, const ec__shadeq *q,
 #define EC__NEAREST_KERN(name, type)                                       \
     static uint32_t sample_n_##name(const ec__frame *fr,                 \
                                     const ec__ray *r, int32_t k0,          \
-                                    int32_t n, float *val, float *alpha)   \
+                                    int32_t n, float *tx, float *alpha)    \
     {                                                                      \
-        return sample_nearest_ty(fr, r, k0, n, val, alpha, type);          \
+        return sample_nearest_ty(fr, r, k0, n, tx, alpha, type);           \
     }                                                                      \
     static void shade_n_##name(const ec__frame *fr, const ec__shadeq *q,   \
                                float *rgb)                                 \
