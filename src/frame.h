@@ -147,6 +147,8 @@ typedef struct ec__frame {
     double lcap[2];        /* progressive: the corridor caps of this
                               level's neighbours, along a row or column
                               and on the diagonals */
+    int32_t eye_in;        /* 1: ue lies in the domain on every axis, so
+                              every ray's sample 0 does (ec__ray_setup_dir) */
 } ec__frame;
 
 /* Per-worker statistics. */

@@ -220,6 +220,12 @@ static void derive_step_and_limits(ec_render *r, const ec_settings *st,
         m = fabs((double)fr->ue[a]) + (double)(v->n[a] - 1);
         fr->u_err[a] = 4.0 * 5.9604644775390625e-08 * m + 1e-37 + 1e-9 * m;
     }
+    /* sample 0 is at u = ue + 0 ud = ue on every ray (0 ud is a signed
+     * zero, and ue + -0 = ue): inside when ue is, whatever the direction */
+    fr->eye_in = 1;
+    for (a = 0; a < 3; a++)
+        if (!(fr->ue[a] >= 0.0f && fr->ue[a] <= (float)(v->n[a] - 1)))
+            fr->eye_in = 0;
     ray_lengths(v, &fr->cam, st, &fr->s_min, &fr->dt, &tfar, &tlen);
     dt = fr->dt;
     fr->t_far = tfar * 1.001 + 4.0 * dt;

@@ -246,7 +246,9 @@ void ec__ray_setup_dir(const ec__frame *fr, const float d[3],
         ray->inv_ud[a] = fr->ray_inv && ray->ud[a] != 0.0f
                          ? 1.0 / ((double)ray->ud[a] * (double)fr->dt) : 0.0;
     }
-    for (a = 0; a < 3; a++) {
+    /* an eye in the domain (every endoscopic camera): sample 0 is inside
+     * on every axis, for every direction, ud = 0 included */
+    for (a = 0; a < 3 && !fr->eye_in; a++) {
         double ue = ray->ue[a], top = (double)(fr->n[a] - 1);
         if (ray->ud[a] == 0.0f) {
             if (!(ue >= 0.0 && ue <= top)) {
