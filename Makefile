@@ -21,7 +21,9 @@
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 WITH_DICOM=0/1
 #          (default: detected),
-#          EC_THREADS=0 (no pthreads), WERROR=1, O= (build directory)
+#          EC_THREADS=0 (no pthreads), EC_CLOCK=0 (no clock_gettime:
+#          timings from ec_ctx_desc.clock_fn or 0), WERROR=1, O= (build
+#          directory)
 
 # The version has one source: the header's EC_VERSION_* macros.
 ec_ver = $(shell sed -n 's/^\#define EC_VERSION_$(1) \([0-9][0-9]*\).*/\1/p' include/endocast.h)
@@ -42,6 +44,7 @@ CXX ?= c++
 PKG_CONFIG ?= pkg-config
 O ?= build
 EC_THREADS ?= 1
+EC_CLOCK ?= 1
 
 have = $(shell $(PKG_CONFIG) --exists $(1) 2>/dev/null && echo 1 || echo 0)
 WITH_PNG ?= $(call have,libpng)
@@ -61,7 +64,7 @@ OPT ?= -O3 -g
 # -ffp-contract=off: no fused multiply-add, so every path rounds alike.
 BASEFLAGS := $(WARN) $(OPT) -ffp-contract=off -fno-math-errno \
              -fvisibility=hidden -Iinclude -Isrc -DEC_BUILD \
-             -DEC_THREADS=$(EC_THREADS)
+             -DEC_THREADS=$(EC_THREADS) -DEC_CLOCK=$(EC_CLOCK)
 CFLAGS ?=
 LDFLAGS ?=
 ALL_CFLAGS = $(BASEFLAGS) $(CFLAGS)
@@ -127,7 +130,7 @@ CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
             src/classify.c src/distance.c src/ray.c src/jump.c src/shade.c \
             src/march.c src/march_double.c src/corridor.c src/startbuf.c \
             src/render.c src/frame_setup.c src/levels.c src/sched.c src/cpu.c \
-            src/simd/dispatch.c src/simd/scalar.c \
+            src/ec_math.c src/simd/dispatch.c src/simd/scalar.c \
             $(SIMD_SRC)
 IO_SRC := src/io/png.c src/io/exr.c src/io/nrrd.c src/io/text.c src/io/path.c
 ifeq ($(WITH_DICOM),1)

@@ -123,6 +123,25 @@ typedef struct ec_allocator {
  * that ec_ctx_last_error / ec_render_last_error return afterwards. */
 typedef void (*ec_error_fn)(void *user, ec_status status, const char *msg);
 
+/* Optional thread-start hook (RTOS and real-time ports): called on each
+ * worker thread a renderer starts (ec_render_create with n_threads > 1),
+ * on that thread, before it renders anything, with worker in
+ * [1, n_threads) (the caller's thread is worker 0 and is not started).
+ * It may set the thread's priority, CPU affinity or name with the
+ * platform's calls. ec_render_create returns after every worker's hook
+ * has returned; a nonzero return from any of them makes it fail with
+ * EC_ETHREAD (the threads already started are joined). Calls of one
+ * renderer's hooks may run concurrently on different threads. A build
+ * without threads (make EC_THREADS=0) starts none and never calls it. */
+typedef int32_t (*ec_thread_fn)(void *user, int32_t worker);
+
+/* Optional clock: milliseconds of a monotonic clock, for the timings of
+ * ec_frame_stats and ec_level_stats. Called on the thread that called
+ * ec_render_run, a few times a frame; NULL uses the platform's
+ * (clock_gettime), and a build without a clock (make EC_CLOCK=0) reports
+ * 0 for every timing unless this is set. */
+typedef double (*ec_clock_fn)(void *user);
+
 /* ------------------------------------------------------------------- ctx */
 
 typedef struct ec_ctx ec_ctx;
@@ -140,6 +159,15 @@ typedef struct ec_ctx_desc {
                                   or ec_render_set_tf that would pass it
                                   fails with EC_EOVERFLOW before the
                                   allocation; 0: no limit */
+    /* appended fields: a smaller struct_size leaves them NULL / 0 */
+    ec_thread_fn thread_start; /* may be NULL */
+    void *thread_user;
+    uint64_t thread_stack_size; /* stack bytes of each worker thread
+                                   (rounded up to the platform's minimum
+                                   and to 64 KiB); 0: the platform's
+                                   default */
+    ec_clock_fn clock_fn;       /* may be NULL */
+    void *clock_user;
 } ec_ctx_desc;
 
 /* Fills *desc with defaults (libc allocator, no hook, no limits). */

@@ -8,6 +8,7 @@
  */
 #include "camera.h"
 #include "cpu.h"
+#include "ec_math.h"
 
 static int finite3(const float v[3])
 {
@@ -50,11 +51,11 @@ ec_status ec__camera_setup(ec__camera *c, const ec_camera *cam, int32_t w,
         return EC_EINVAL;
     }
     for (a = 0; a < 3; a++) {
-        if (fabsf(cam->eye[a]) > EC_EYE_MAX_ABS) {
+        if (ec_fabsf(cam->eye[a]) > EC_EYE_MAX_ABS) {
             *why = "camera: |eye| > 1e8 mm";
             return EC_EINVAL;
         }
-        if (fabsf(cam->forward[a]) > 1e18f || fabsf(cam->up[a]) > 1e18f) {
+        if (ec_fabsf(cam->forward[a]) > 1e18f || ec_fabsf(cam->up[a]) > 1e18f) {
             *why = "camera: forward/up components too large (> 1e18)";
             return EC_EINVAL;
         }
@@ -100,7 +101,7 @@ ec_status ec__camera_setup(ec__camera *c, const ec_camera *cam, int32_t w,
     }
     for (a = 0; a < 3; a++) c->r[a] = fu[a] / rl;
     cross(c->r, c->f, c->u);
-    c->t = (float)ec_tan((double)cam->fov_deg * 3.14159265358979323846 / 360.0);
+    c->t = (float)ec__tan((double)cam->fov_deg * 3.14159265358979323846 / 360.0);
     c->a = (float)w / (float)h;
     c->w = w;
     c->h = h;

@@ -118,8 +118,8 @@ ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
         }
     }
     {
-        double mag = fabs((double)pyr->vol->vmin);
-        if (fabs((double)pyr->vol->vmax) > mag) mag = fabs((double)pyr->vol->vmax);
+        double mag = ec_fabs((double)pyr->vol->vmin);
+        if (ec_fabs((double)pyr->vol->vmax) > mag) mag = ec_fabs((double)pyr->vol->vmax);
         c->margin = (float)(mag / 65536.0) + 16.0f * FLT_MIN;
     }
     if (cells) {

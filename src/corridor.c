@@ -40,7 +40,7 @@ static int grid_enter(const ec__ray *r, double dt, double size,
     if (tin >= tmax) return 0;
     for (a = 0; a < 3; a++) {
         double u = (double)r->ue[a] + tin * (double)r->ud[a];
-        double f = floor(u / size);
+        double f = ec_floor(u / size);
         if (f < -1.0) f = -1.0;
         if (f > (double)dims[a]) f = (double)dims[a];
         if (r->ud[a] < 0.0 && f == u / size && f > -1.0) f -= 1.0;
@@ -118,7 +118,7 @@ double ec__corridor(const ec__frame *fr, const ec__ray *r, double t0,
                 q0 = (p[a] >> l) << l;
                 q1 = q0 + (1 << l) - 1;
                 if (q1 > dims[a] + 1) q1 = dims[a] + 1;
-                f = floor(((double)r->ue[a] + t * (double)r->ud[a]) / size) + 1.0;
+                f = ec_floor(((double)r->ue[a] + t * (double)r->ud[a]) / size) + 1.0;
                 p[a] = f < (double)q0 ? q0 : (f > (double)q1 ? q1 : (int32_t)f);
             }
         p[an] = np;

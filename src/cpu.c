@@ -2,12 +2,10 @@
 /*
  * CPU state for rendering threads: flush-to-zero and denormals-are-zero
  * (compositing near-zero transmittance makes denormals, which are slow on
- * x86), set on entry to a frame and restored on exit; and a monotonic
- * clock for the level statistics.
+ * x86), set on entry to a frame and restored on exit.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cpu.h"
-#include <time.h>
 #if defined(__SSE__) || defined(__x86_64__)
 #include <xmmintrin.h>
 #define EC_HAVE_MXCSR 1
@@ -31,13 +29,6 @@ void ec__fpu_leave(uint32_t saved)
 #else
     (void)saved;
 #endif
-}
-
-double ec__now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
 /* ------------------------------------------------------------- ISA */

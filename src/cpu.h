@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * The rendering threads' FPU mode and clock (cpu.c).
+ * The rendering threads' FPU mode (cpu.c).
  */
 #ifndef EC_CPU_H
 #define EC_CPU_H
@@ -10,6 +10,5 @@
 /* cpu.c: flush-to-zero / denormals-are-zero for the rendering threads. */
 uint32_t ec__fpu_enter(void);
 void ec__fpu_leave(uint32_t saved);
-double ec__now_ms(void);
 
 #endif /* EC_CPU_H */

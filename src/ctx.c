@@ -4,10 +4,13 @@
  *
  * The ctx owns nothing but its settings and the message of the last failed
  * setup call. All library memory goes through ec__alloc/ec__free with the
- * ctx allocator; the default allocator is libc (posix_memalign for the
- * alignment the renderer asks for).
+ * ctx allocator; the default allocator is ec_deps.h's ec_aligned_alloc
+ * (posix_memalign for the alignment the renderer asks for). The clock of
+ * the frame statistics is the ctx's hook or ec_deps.h's ec_clock_ms.
  */
 #define _POSIX_C_SOURCE 200809L
+#define EC_DEPS_ALLOC
+#define EC_DEPS_CLOCK
 #include "ctx.h"
 
 uint32_t ec_version_number(void) { return EC_VERSION_NUMBER; }
@@ -55,7 +58,7 @@ ec_status ec_method_from_name(const char *name, int32_t *method)
     int32_t i;
     if (!name || !method) return EC_EINVAL;
     for (i = 0; i < EC_N_METHODS; i++) {
-        if (strcmp(name, method_names[i]) == 0) {
+        if (ec_strcmp(name, method_names[i]) == 0) {
             *method = i;
             return EC_OK;
         }
@@ -69,17 +72,15 @@ ec_status ec_method_from_name(const char *name, int32_t *method)
 
 static void *libc_alloc(void *user, size_t size, size_t align)
 {
-    void *p = NULL;
     (void)user;
     if (align < sizeof(void *)) align = sizeof(void *);
-    if (posix_memalign(&p, align, size ? size : 1) != 0) return NULL;
-    return p;
+    return ec_aligned_alloc(size ? size : 1, align);
 }
 
 static void libc_free(void *user, void *p)
 {
     (void)user;
-    free(p);
+    ec_aligned_free(p);
 }
 
 void ec__libc_allocator(ec_allocator *a)
@@ -92,6 +93,16 @@ void ec__libc_allocator(ec_allocator *a)
 void ec__ctx_allocator(const ec_ctx *ctx, ec_allocator *a)
 {
     *a = ctx->alloc;
+}
+
+double ec__now_ms(const ec_ctx *ctx)
+{
+    if (ctx->clock_fn) return ctx->clock_fn(ctx->clock_user);
+#if EC_CLOCK
+    return ec_clock_ms();
+#else
+    return 0.0;
+#endif
 }
 
 void ec__ctx_report(ec_ctx *ctx, ec_status s, const char *msg)
@@ -174,6 +185,7 @@ ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out)
     if ((d.allocator.alloc == NULL) != (d.allocator.free == NULL))
         return EC_EINVAL;
     if (d.max_dim < 0) return EC_EINVAL;
+    if (d.thread_stack_size > (uint64_t)SIZE_MAX / 2) return EC_EINVAL;
     a = d.allocator;
     if (!a.alloc) ec__libc_allocator(&a);
     ctx = (ec_ctx *)a.alloc(a.user, sizeof *ctx, EC_ALIGN);
@@ -185,6 +197,11 @@ ec_status ec_ctx_create(const ec_ctx_desc *desc, ec_ctx **out)
     ctx->max_volume_bytes = d.max_volume_bytes;
     ctx->max_render_bytes = d.max_render_bytes;
     ctx->max_dim = d.max_dim ? d.max_dim : EC_DIM_MAX_DEFAULT;
+    ctx->thread_start = d.thread_start;
+    ctx->thread_user = d.thread_user;
+    ctx->thread_stack_size = d.thread_stack_size;
+    ctx->clock_fn = d.clock_fn;
+    ctx->clock_user = d.clock_user;
     *out = ctx;
     return EC_OK;
 }
@@ -247,9 +264,12 @@ ec_status ec_param_bounds(const char *name, double *lo, double *hi)
  * every such change moves these numbers on purpose. */
 #define EC__PIN(name, cond) typedef char ec__pin_##name[(cond) ? 1 : -1]
 #if UINTPTR_MAX == 0xffffffffffffffffu && SIZE_MAX == 0xffffffffffffffffu
-EC__PIN(ctx_desc, sizeof(ec_ctx_desc) == 72 &&
+EC__PIN(ctx_desc, sizeof(ec_ctx_desc) == 112 &&
                       offsetof(ec_ctx_desc, max_dim) == 56 &&
-                      offsetof(ec_ctx_desc, max_render_bytes) == 64);
+                      offsetof(ec_ctx_desc, max_render_bytes) == 64 &&
+                      offsetof(ec_ctx_desc, thread_start) == 72 &&
+                      offsetof(ec_ctx_desc, thread_stack_size) == 88 &&
+                      offsetof(ec_ctx_desc, clock_user) == 104);
 EC__PIN(volume_desc, sizeof(ec_volume_desc) == 80 &&
                          offsetof(ec_volume_desc, data) == 48 &&
                          offsetof(ec_volume_desc, flags) == 72);

@@ -16,6 +16,11 @@ struct ec_ctx {
     uint64_t max_volume_bytes;
     uint64_t max_render_bytes;
     int32_t max_dim;
+    ec_thread_fn thread_start;
+    void *thread_user;
+    uint64_t thread_stack_size;
+    ec_clock_fn clock_fn;
+    void *clock_user;
     char msg[EC_MSG_SIZE];
 };
 
@@ -25,7 +30,12 @@ struct ec_ctx {
  * size. Nothing is written when size < sizeof(size_t). */
 void ec__init_copy(void *dst, size_t size, const void *full, size_t full_size);
 
-/* The default allocator: posix_memalign and free. */
+/* Milliseconds of the ctx's clock (its clock_fn, else ec_deps.h's
+ * ec_clock_ms; 0 in an EC_CLOCK=0 build without a clock_fn). */
+double ec__now_ms(const ec_ctx *ctx);
+
+/* The default allocator: ec_deps.h's ec_aligned_alloc and
+ * ec_aligned_free. */
 void ec__libc_allocator(ec_allocator *a);
 /* For the I/O part: the ctx's allocator, and a failure reported to the
  * ctx (last error and hook). */

@@ -43,11 +43,11 @@ static void prepare_tf(ec_render *r, double dt, double lref)
     r->fr.tf_scale_d = (double)(r->tf_m - 1) /
                        ((double)r->tf_hi - (double)r->tf_lo);
     if (!same) {
-        double t0 = ec__now_ms();
+        double t0 = ec__now_ms(r->ctx);
         ec__classify(r->pyr, &r->fr.tf, &r->cls, r->pool);
         r->class_valid = 1;
         r->dist_valid = 0;
-        r->classify_ms = ec__positive_ms(ec__now_ms() - t0);
+        r->classify_ms = ec__positive_ms(ec__now_ms(r->ctx) - t0);
     }
 }
 
@@ -80,7 +80,7 @@ static void ray_lengths(const ec_volume *v, const ec__camera *cam,
         }
         if (d2 > tfar) tfar = d2;
     }
-    tfar = sqrt(tfar);
+    tfar = ec_sqrt(tfar);
     /* no sample past t_max is taken, so the ray length that must fit in
      * 2^24 samples is the nearer of t_max and the farthest domain point */
     tlen = tfar * 1.001;
@@ -217,7 +217,7 @@ static void derive_step_and_limits(ec_render *r, const ec_settings *st,
          * to m, taken as 4 m 2^-24, plus what flush-to-zero can take;
          * 1e-9 m for the relative rounding of the double estimate
          * (m - ue) / (ud dt), added in units of ud dt */
-        m = fabs((double)fr->ue[a]) + (double)(v->n[a] - 1);
+        m = ec_fabs((double)fr->ue[a]) + (double)(v->n[a] - 1);
         fr->u_err[a] = 4.0 * 5.9604644775390625e-08 * m + 1e-37 + 1e-9 * m;
     }
     ray_lengths(v, &fr->cam, st, &fr->s_min, &fr->dt, &tfar, &tlen);
@@ -306,11 +306,11 @@ static void derive_corridor_slack(ec_render *r)
     int a;
     double m = 0.0, eps;
     for (a = 0; a < 3; a++) {
-        double ue = fabs(((double)fr->cam.e[a] - v->o[a]) / v->s[a]);
+        double ue = ec_fabs(((double)fr->cam.e[a] - v->o[a]) / v->s[a]);
         if (ue > m) m = ue;
         if ((double)v->n[a] > m) m = v->n[a];
     }
-    eps = 4.0 * m * ldexp(1.0, -24);
+    eps = 4.0 * m * ec_ldexp(1.0, -24);
     fr->eta = 64.0 * eps > 1.0 / 16.0 ? 64.0 * eps : 1.0 / 16.0;
     fr->corridors = fr->eta <= 0.25;
 }

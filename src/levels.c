@@ -20,6 +20,7 @@
  *                      depth d, from voxel-wise d_v and block-wise d_b.
  */
 #include "render_internal.h"
+#include "ec_math.h"
 
 /* ------------------------------------------------------------ pixels */
 
@@ -184,7 +185,7 @@ static void cast_pixel(const level_job *job, int32_t x, int32_t y,
              * neighbour: rho = 0) */
             double db = ec__corridor(fr, &ray, 0.0, fr->t_cap);
             /* stored as float rounded down, so never longer than proven */
-            fr->db[i] = (float)db > db ? nextafterf((float)db, 0.0f)
+            fr->db[i] = (float)db > db ? ec_nextafterf((float)db, 0.0f)
                                        : (float)db;
             if (db > L) L = db;
         }
@@ -331,16 +332,16 @@ static void before_levels(ec_render *r, const ec_settings *st,
 {
     if (st->method == EC_DISTANCE && !r->dist_valid) {
         /* lazily, at the first distance frame after a reclassification */
-        double t0 = ec__now_ms();
+        double t0 = ec__now_ms(r->ctx);
         ec__dist_build(r->pyr, &r->cls, &r->dist, r->pool);
         r->dist_valid = 1;
-        fs->distance_ms = ec__positive_ms(ec__now_ms() - t0);
+        fs->distance_ms = ec__positive_ms(ec__now_ms(r->ctx) - t0);
     }
     *sb_ms = 0.0;
     if (st->method == EC_PROGRESSIVE && ec__startbuf_margins(&r->fr)) {
-        double t0 = ec__now_ms();
+        double t0 = ec__now_ms(r->ctx);
         ec__startbuf_build(&r->fr, r->pool, r->n_threads);
-        *sb_ms = ec__now_ms() - t0;
+        *sb_ms = ec__now_ms(r->ctx) - t0;
     }
     /* the rays' double reciprocals only where jumps or corridors read
      * them */
@@ -348,7 +349,7 @@ static void before_levels(ec_render *r, const ec_settings *st,
                       (st->method == EC_PROGRESSIVE && r->fr.sb_valid));
     if (st->method == EC_IDEAL) {
         level_job job;
-        double t0 = ec__now_ms();
+        double t0 = ec__now_ms(r->ctx);
         job.r = r;
         job.s = 1;
         job.first = 1;
@@ -356,7 +357,7 @@ static void before_levels(ec_render *r, const ec_settings *st,
         r->fr.last_level = 1;
         run_level(r, &job);
         collect(r, &fs->levels[0]); /* discarded: untimed pre-pass */
-        fs->prepass_ms = ec__now_ms() - t0;
+        fs->prepass_ms = ec__now_ms(r->ctx) - t0;
     }
 }
 
@@ -374,9 +375,9 @@ static void level_criteria(ec_render *r, int32_t method, int32_t l,
                                          1.4142135623730951 * interval);
     }
     if (method == EC_PROGRESSIVE_PAPER && l > 0) {
-        double a0 = 2.0 * atan(2.0 * interval * (double)r->fr.cam.t /
+        double a0 = 2.0 * ec__atan(2.0 * interval * (double)r->fr.cam.t /
                                (double)r->h);
-        double sh = sin(0.5 * a0), tf = r->fr.t_far;
+        double sh = ec__sin(0.5 * a0), tf = r->fr.t_far;
         /* alpha_0 -> 0 (tiny fov, tall image; sh = 0 when tan(fov/2)
          * flushes to 0) sends r_v and r_b to infinity: clamp them to
          * t_far, beyond every in-domain t, which leaves eq. (4)'s
@@ -437,7 +438,7 @@ static ec_status run_levels(ec_render *r, const ec_settings *st,
     interval = progressive ? st->ns : 1;
     for (l = 0; l < n_levels; l++, interval /= 2) {
         ec_level_stats *ls = &fs->levels[l];
-        double t0 = ec__now_ms();
+        double t0 = ec__now_ms(r->ctx);
         job.s = interval;
         job.first = l == 0;
         job.pass = 1;
@@ -447,7 +448,7 @@ static ec_status run_levels(ec_render *r, const ec_settings *st,
         collect(r, ls);
         ls->level = l;
         ls->interval = interval;
-        ls->ms = ec__now_ms() - t0;
+        ls->ms = ec__now_ms(r->ctx) - t0;
         if (l == 0) ls->ms += sb_ms;   /* the start buffer, for every level */
         stats_add(fs, ls, l);
         /* the buffers of a preview (max_level) are those the callback

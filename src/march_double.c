@@ -13,6 +13,7 @@
 #include "tf.h"
 #include "shade.h"
 #include "nearest.h"
+#include "ec_math.h"
 
 /* --------------------------------------------- double-precision path */
 
@@ -161,7 +162,7 @@ static inline double spec_pow_d(double c, int32_t n, float e)
         }
         return r;
     }
-    return pow(c, (double)e);
+    return ec__pow(c, (double)e);
 }
 
 /* SPEC 4 lighting in double. */
@@ -171,7 +172,7 @@ static void light_d(const ec__shade *sh, const double g[3], const float d[3],
     double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2], f;
     int a;
     if (gg > 0.0) {
-        double c = fabs(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / sqrt(gg);
+        double c = ec_fabs(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / ec_sqrt(gg);
         double spec = (double)sh->ks * spec_pow_d(c, sh->ipow, sh->shininess);
         f = (double)sh->ka + (double)sh->kd * c;
         for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;

@@ -87,7 +87,7 @@ static void exit_estimate(const ec__frame *fr, const ec__ray *ray, int a,
     if (fr->ray_inv) {
         iu = ray->inv_ud[a];
         g = (ray->ud[a] > 0.0f ? top - ue : 0.0 - ue) * iu;
-        *dx = fr->u_err[a] * fabs(iu) + 2.0;
+        *dx = fr->u_err[a] * ec_fabs(iu) + 2.0;
     } else {
         /* the float product is kept only far from underflow (and its
          * reciprocal far from overflow) */
@@ -96,8 +96,8 @@ static void exit_estimate(const ec__frame *fr, const ec__ray *ray, int a,
              ? (double)(1.0f / p)
              : 1.0 / ((double)ray->ud[a] * (double)fr->dt);
         g = (ray->ud[a] > 0.0f ? top - ue : 0.0 - ue) * iu;
-        *dx = fr->u_err[a] * fabs(iu) * (1.0 + 1.0 / 1048576.0) + 2.0 +
-              fabs(g) * (1.0 / 2097152.0);
+        *dx = fr->u_err[a] * ec_fabs(iu) * (1.0 + 1.0 / 1048576.0) + 2.0 +
+              ec_fabs(g) * (1.0 / 2097152.0);
     }
     *gx = g;
 }

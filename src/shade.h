@@ -57,7 +57,7 @@ EC_INLINE void ec__light_f(const ec__shade *sh, const float g[3],
     int a;
     if (gg > 0.0f) {
         float gl = ec_sqrtf(gg), spec;
-        c = fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
+        c = ec_fabsf(g[0] * d[0] + g[1] * d[1] + g[2] * d[2]) / gl;
         f = sh->ka + sh->kd * c;
         spec = sh->ks * ec__spec_pow(c, sh->ipow, sh->shininess);
         for (a = 0; a < 3; a++) out[a] = rgb[a] * f + spec;

@@ -215,10 +215,10 @@ static int raster_block(const ec__frame *fr, const int32_t q[3],
     if (!(fx1 >= 0.0) || !(fx0 <= (double)(fr->w - 1)) ||
         !(fy1 >= (double)y0) || !(fy0 <= (double)(y1 - 1)))
         return 0;
-    x0 = fx0 > 0.0 ? (int32_t)ceil(fx0) : 0;
-    x1 = fx1 < (double)(fr->w - 1) ? (int32_t)floor(fx1) : fr->w - 1;
-    ya = fy0 > (double)y0 ? (int32_t)ceil(fy0) : y0;
-    yb = fy1 < (double)(y1 - 1) ? (int32_t)floor(fy1) : y1 - 1;
+    x0 = fx0 > 0.0 ? (int32_t)ec_ceil(fx0) : 0;
+    x1 = fx1 < (double)(fr->w - 1) ? (int32_t)ec_floor(fx1) : fr->w - 1;
+    ya = fy0 > (double)y0 ? (int32_t)ec_ceil(fy0) : y0;
+    yb = fy1 < (double)(y1 - 1) ? (int32_t)ec_floor(fy1) : y1 - 1;
     if (x0 > x1 || ya > yb) return 0;
     /* per row of tiles, the span of tiles not yet all nearer than dist:
      * outside it the block cannot lower a bound */
@@ -306,7 +306,7 @@ static void sb_band(void *arg, int32_t worker, int32_t item)
     }
     for (a = 0; a < 3; a++) {
         int32_t d0, d1;
-        e[a] = (int32_t)floor((double)fr->ue[a] / (double)fr->leaf);
+        e[a] = (int32_t)ec_floor((double)fr->ue[a] / (double)fr->leaf);
         d0 = e[a] < 0 ? -e[a] : (e[a] > nb[a] - 1 ? e[a] - (nb[a] - 1) : 0);
         d1 = e[a] > nb[a] - 1 - e[a] ? e[a] : nb[a] - 1 - e[a];
         if (d1 < 0) d1 = -d1;
@@ -393,9 +393,9 @@ int ec__startbuf_margins(ec__frame *fr)
          * 4 m 2^-24 of the exact line, plus flush-to-zero) and the ray
          * direction's rounding (relative 2^-21 a component, over rays of
          * up to t_far mm), doubled */
-        double m = fabs((double)fr->ue[a]) + (double)(v->n[a] - 1);
-        double e = 4.0 * m * ldexp(1.0, -24) + 1e-30 +
-                   fr->t_far / (double)v->s[a] * ldexp(1.0, -20);
+        double m = ec_fabs((double)fr->ue[a]) + (double)(v->n[a] - 1);
+        double e = 4.0 * m * ec_ldexp(1.0, -24) + 1e-30 +
+                   fr->t_far / (double)v->s[a] * ec_ldexp(1.0, -20);
         fr->sb_margin[a] = 2.0 * e;
         if (fr->sb_margin[a] > 1.0 / 16.0) return 0;
     }
@@ -454,7 +454,7 @@ int ec__startbuf_margins(ec__frame *fr)
             double e = (fr->leaf + 2.0 * fr->sb_margin[a]) * (double)v->s[a];
             rad += e * e;
         }
-        rad = 0.5 * sqrt(rad) * (1.0 + 1e-6) + 1e-9;
+        rad = 0.5 * ec_sqrt(rad) * (1.0 + 1e-6) + 1e-9;
         for (a = 0; a < 3; a++)
             fr->sb_half[a] = 0.5 * (fr->sb_edge[0][a] + fr->sb_edge[1][a] +
                                     fr->sb_edge[2][a]);
@@ -462,8 +462,8 @@ int ec__startbuf_margins(ec__frame *fr)
         tt = (double)c->t * (1.0 + 2.0 * (fr->sb_px + 1.0) / fr->h);
         fr->sb_plane[0] = ta;
         fr->sb_plane[1] = tt;
-        fr->sb_plane[2] = rad * sqrt(1.0 + ta * ta) * (1.0 + 1e-6);
-        fr->sb_plane[3] = rad * sqrt(1.0 + tt * tt) * (1.0 + 1e-6);
+        fr->sb_plane[2] = rad * ec_sqrt(1.0 + ta * ta) * (1.0 + 1e-6);
+        fr->sb_plane[3] = rad * ec_sqrt(1.0 + tt * tt) * (1.0 + 1e-6);
     }
     fr->sb_valid = 1;
     return 1;

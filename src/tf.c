@@ -5,6 +5,7 @@
  */
 #include "tf.h"
 #include "ctx.h"
+#include "ec_math.h"
 
 static int finite_f(float x) { return x == x && x - x == 0.0f; }
 
@@ -29,8 +30,8 @@ ec_status ec_tf_create(ec_ctx *ctx, const float *rgba, int32_t m, float lo,
         return EC_CTX_FAIL(ctx, EC_EINVAL, "tf: range too wide");
     /* Rendering runs with denormals read as zero (cpu.c): a denormal
      * bound would read as 0, and hi - lo could vanish. */
-    if ((lo != 0.0f && fabsf(lo) < FLT_MIN) ||
-        (hi != 0.0f && fabsf(hi) < FLT_MIN))
+    if ((lo != 0.0f && ec_fabsf(lo) < FLT_MIN) ||
+        (hi != 0.0f && ec_fabsf(hi) < FLT_MIN))
         return EC_CTX_FAIL(ctx, EC_EINVAL,
                            "tf: lo %g / hi %g: a denormal bound (use 0 or "
                            "|x| >= %g)", (double)lo, (double)hi,
@@ -136,7 +137,7 @@ void ec__tf_correct(const float *rgba, int32_t m, double dt, double l_ref,
         ec_memcpy(out + 4 * i, rgba + 4 * i, 3 * sizeof(float));
         if (a <= 0.0) c = 0.0f;
         else if (a >= 1.0) c = 1.0f;
-        else c = (float)(1.0 - ec_pow(1.0 - a, e));
+        else c = (float)(1.0 - ec__pow(1.0 - a, e));
         if (c < FLT_MIN) c = 0.0f;
         out[4 * i + 3] = c;
     }

@@ -43,7 +43,7 @@ static ec_status scan(ec_ctx *ctx, ec_volume *v)
                         return EC_CTX_FAIL(ctx, EC_ENONFINITE,
                             "volume: non-finite f32 value at voxel (%d, %d, %d)",
                             (int)i, (int)j, (int)k);
-                    if (fabsf(x) > EC_F32_MAX_ABS)
+                    if (ec_fabsf(x) > EC_F32_MAX_ABS)
                         return EC_CTX_FAIL(ctx, EC_EINVAL,
                             "volume: |value| > %g at voxel (%d, %d, %d)",
                             (double)EC_F32_MAX_ABS, (int)i, (int)j, (int)k);
@@ -96,7 +96,7 @@ ec_status ec_volume_create(ec_ctx *ctx, const ec_volume_desc *desc,
                                "volume: spacing %g outside [%g, %g] mm",
                                (double)s, (double)EC_SPACING_MIN,
                                (double)EC_SPACING_MAX);
-        if (fabsf(o) > EC_ORIGIN_MAX_ABS)
+        if (ec_fabsf(o) > EC_ORIGIN_MAX_ABS)
             return EC_CTX_FAIL(ctx, EC_EINVAL,
                                "volume: |origin| %g > 1e7 mm", (double)o);
     }
