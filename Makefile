@@ -157,7 +157,7 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline $(O)/bench/ab
 
 .PHONY: all lib tools examples check check-python sanitize check-asan check-ubsan check-tsan \
-        gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
+        gates deps-gate nothreads nosimd headers fuzz valgrind check-asan-sse41 \
         demo bench bench-deps split count trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
 
@@ -343,7 +343,15 @@ valgrind: $(O)/tests/test_api $(O)/tests/test_io $(TOOLS)
 
 # Release gates: only ec_* exported; a no-threads build has no pthread
 # symbols; the public headers compile as C99 -pedantic and as C++.
-gates: symbols nothreads nosimd headers install-check
+gates: symbols nothreads nosimd headers install-check deps-gate
+
+# The porting surface (docs/PORTING.md): the core built with a port's
+# ec_deps.h (tests/port/port_deps.h) names nothing but what that header
+# maps and the compiler-runtime allowlist; EC_THREADS=0 EC_CLOCK=0 builds
+# name no thread or clock function; again with the ARM cross compilers
+# when they are installed. Compiles only.
+deps-gate:
+	@sh tests/port/deps_gate.sh $(O)-deps "$(CC)" "$(ALL_CFLAGS)" $(CORE_SRC)
 
 # The portable build: SIMD kernels switched off, the whole suite must pass
 # (EC_LOSSLESS_CASES keeps it short; the default build runs the full set).
