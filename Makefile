@@ -157,7 +157,7 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline $(O)/bench/ab
 
 .PHONY: all lib tools examples check check-python sanitize check-asan check-ubsan check-tsan \
-        gates deps-gate nothreads nosimd headers fuzz valgrind check-asan-sse41 \
+        gates deps-gate musl-gate nothreads nosimd headers fuzz valgrind check-asan-sse41 \
         demo bench bench-deps split count trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
 
@@ -343,7 +343,7 @@ valgrind: $(O)/tests/test_api $(O)/tests/test_io $(TOOLS)
 
 # Release gates: only ec_* exported; a no-threads build has no pthread
 # symbols; the public headers compile as C99 -pedantic and as C++.
-gates: symbols nothreads nosimd headers install-check deps-gate
+gates: symbols nothreads nosimd headers install-check deps-gate musl-gate
 
 # The porting surface (docs/PORTING.md): the core built with a port's
 # ec_deps.h (tests/port/port_deps.h) names nothing but what that header
@@ -352,6 +352,37 @@ gates: symbols nothreads nosimd headers install-check deps-gate
 # when they are installed. Compiles only.
 deps-gate:
 	@sh tests/port/deps_gate.sh $(O)-deps "$(CC)" "$(ALL_CFLAGS)" $(CORE_SRC)
+
+# The image's dependence on the C library (docs/PORTING.md):
+# tests/port/libc_bits.c built against glibc and against musl (static, the
+# core built again with musl-gcc in $(O)-musl) prints hashes of renders of
+# a phantom (every method, both precisions, non-integer shininess), of the
+# library's own tan/sin/atan/pow and of libm's powf; the two outputs must
+# be the same. Needs musl-gcc (apt-get install musl-tools).
+MUSL_CC ?= musl-gcc
+musl-gate: $(STATIC)
+	@command -v $(MUSL_CC) >/dev/null 2>&1 || { \
+	    echo "musl-gate: $(MUSL_CC) not found: apt-get install musl-tools"; exit 1; }
+	$(MAKE) --no-print-directory O=$(O)-musl CC=$(MUSL_CC) WITH_PNG=0 WITH_EXR=0 \
+	    WITH_ZLIB=0 WITH_DICOM=0 WERROR=$(WERROR) $(O)-musl/libendocast.a
+	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $(O)/libc_bits tests/port/libc_bits.c \
+	    $(STATIC) $(LDFLAGS) $(CORE_LIBS)
+	$(MUSL_CC) $(ALL_CFLAGS) -Wno-missing-prototypes -static -o $(O)-musl/libc_bits \
+	    tests/port/libc_bits.c $(O)-musl/libendocast.a $(CORE_LIBS)
+	@$(O)/libc_bits > $(O)/libc_bits.glibc && $(O)-musl/libc_bits > $(O)-musl/libc_bits.musl; \
+	    grep '^info' $(O)/libc_bits.glibc > $(O)/libc_bits.info.glibc; \
+	    grep '^info' $(O)-musl/libc_bits.musl > $(O)/libc_bits.info.musl; \
+	    if cmp -s $(O)/libc_bits.info.glibc $(O)/libc_bits.info.musl; then \
+	        echo "musl-gate: (libm's tan, sin, atan, pow: the same on these inputs)"; \
+	    else echo "musl-gate: (libm's tan, sin, atan, pow differ between glibc and musl:" \
+	        "$$(diff $(O)/libc_bits.info.glibc $(O)/libc_bits.info.musl | grep -c '^<') of 4 hashes; not used by the library)"; fi; \
+	    grep -v '^info' $(O)/libc_bits.glibc > $(O)/libc_bits.cmp.glibc; \
+	    grep -v '^info' $(O)-musl/libc_bits.musl > $(O)/libc_bits.cmp.musl; \
+	    if ! cmp -s $(O)/libc_bits.cmp.glibc $(O)/libc_bits.cmp.musl; then \
+	        echo "musl-gate: glibc and musl builds differ:"; \
+	        diff $(O)/libc_bits.cmp.glibc $(O)/libc_bits.cmp.musl | head -20; exit 1; fi; \
+	    echo "musl-gate: glibc and musl give the same bits ($$(grep -c '^render' $(O)/libc_bits.cmp.glibc) renders," \
+	        "ec__tan/sin/atan/pow, libm powf)"
 
 # The portable build: SIMD kernels switched off, the whole suite must pass
 # (EC_LOSSLESS_CASES keeps it short; the default build runs the full set).
