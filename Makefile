@@ -18,6 +18,10 @@
 #   make count           instructions a ray (callgrind) of the default,
 #                        brute and brute field; fails above COUNT_MAX
 #   make deps            install the Debian packages the build needs (root)
+#   make deps-gate       the porting surface: the core names no libc, libm,
+#                        thread or clock function but through src/ec_deps.h
+#   make musl-gate       the same image bits built on glibc and on musl
+#                        (docs/PORTING.md)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 WITH_DICOM=0/1
 #          (default: detected),
@@ -254,6 +258,12 @@ $(O)/examples/%: examples/%.c include/endocast.h include/ec_io.h $(STATIC)
 	    $(STATIC) $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
 
 # Tests link the static library so that they can reach internal functions.
+# cmocka is checked before any of them compiles.
+$(TESTS): | cmocka-check
+.PHONY: cmocka-check
+cmocka-check:
+	@if [ "$(HAVE_CMOCKA)" != 1 ]; then \
+	    echo "cmocka not found: apt-get install libcmocka-dev (or: make deps)"; exit 1; fi
 $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
@@ -307,19 +317,30 @@ check-python: $(TOOLS)
 SAN_COMMON := OPT="-O1 -g -fno-omit-frame-pointer" WERROR=$(WERROR)
 # float-cast-overflow and float-divide-by-zero are not part of "undefined".
 ASAN_FLAGS := -fsanitize=address,undefined,float-cast-overflow,float-divide-by-zero
-check-asan:
+# The sanitizer runtimes of $(CC), checked before the sanitizer builds.
+.PHONY: san-check
+san-check:
+	@mkdir -p $(O)
+	@printf 'int main(void) { return 0; }\n' > $(O)/san_probe.c
+	@for f in address,undefined thread; do \
+	    $(CC) -fsanitize=$$f $(O)/san_probe.c -o $(O)/san_probe >/dev/null 2>&1 || { \
+	    echo "sanitize: $(CC) cannot link -fsanitize=$$f: install its runtime" \
+	         "(gcc $$($(CC) -dumpversion | cut -d. -f1): apt-get install libgcc-$$($(CC) -dumpversion | cut -d. -f1)-dev," \
+	         "which brings libasan, libubsan and libtsan; clang N: apt-get install libclang-rt-N-dev)"; exit 1; }; done
+	@rm -f $(O)/san_probe $(O)/san_probe.c
+check-asan: san-check
 	$(MAKE) O=$(O)-asan $(SAN_COMMON) \
 	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all" \
 	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 check
 check-ubsan: check-asan
 # The same suite with the SSE4.1 kernels as the best ISA (EC_ISA_MAX caps
 # what the build reports), so ASan sees every kernel's loads.
-check-asan-sse41:
+check-asan-sse41: san-check
 	$(MAKE) O=$(O)-asan-sse41 $(SAN_COMMON) \
 	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all -DEC_ISA_MAX=2" \
 	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 \
 	    EC_LOSSLESS_CASES=$${EC_LOSSLESS_CASES:-1000} check
-check-tsan:
+check-tsan: san-check
 	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
 	    LDFLAGS="-fsanitize=thread" EC_TSAN_ONLY=1 $(O)-tsan/tests/test_threads
 	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_threads
@@ -401,6 +422,7 @@ nothreads:
 	@echo "nothreads: EC_THREADS=0 build has no pthread_create"
 
 headers:
+	@command -v $(CXX) >/dev/null 2>&1 || { echo "headers: $(CXX) not found: apt-get install g++ (or set CXX)"; exit 1; }
 	@mkdir -p $(O)
 	printf '#include "endocast.h"\n#include "ec_io.h"\nint main(void) { return (int)ec_version_number() == 0; }\n' > $(O)/hdr.c
 	$(CC) -std=c99 -pedantic -Wall -Wextra -Werror -Iinclude -c $(O)/hdr.c -o $(O)/hdr_c.o
@@ -443,7 +465,7 @@ fuzz-build: $(FUZZ_BINS)
 
 # The sub-make decides what is stale; the targets relink only when the
 # archive changed.
-$(FUZZ_O)/libendocast.a: fuzz-lib-force
+$(FUZZ_O)/libendocast.a: fuzz-lib-force | fuzz-check
 	@$(MAKE) --no-print-directory O=$(FUZZ_O) CC=$(FUZZ_CC) CXX=$(FUZZ_CXX) \
 	    OPT="$(FUZZ_OPT)" CFLAGS="-fsanitize=fuzzer-no-link $(FUZZ_SAN)" \
 	    LDFLAGS= WERROR=$(WERROR) $@
@@ -463,6 +485,17 @@ fuzz-smoke:
 fuzz-deps:
 	FUZZ_CC=$(FUZZ_CC) sh tests/fuzz/deps.sh
 
+# Before building anything for make fuzz: the compiler and its libFuzzer
+# runtime, with the step that installs them when they are missing.
+.PHONY: fuzz-check
+fuzz-check:
+	@command -v $(FUZZ_CC) >/dev/null 2>&1 || { \
+	    echo "fuzz: $(FUZZ_CC) not found: run sh tests/fuzz/deps.sh (make fuzz-deps) as root, or set FUZZ_CC=clang-N"; exit 1; }
+	@printf 'int LLVMFuzzerTestOneInput(const unsigned char *d, unsigned long n);\nint LLVMFuzzerTestOneInput(const unsigned char *d, unsigned long n) { (void)d; (void)n; return 0; }\n' | \
+	    $(FUZZ_CC) -x c -fsanitize=fuzzer,address,undefined - -o $(O)-fuzz-probe >/dev/null 2>&1 || { \
+	    echo "fuzz: $(FUZZ_CC) cannot link -fsanitize=fuzzer (no libFuzzer runtime): run sh tests/fuzz/deps.sh (make fuzz-deps) as root"; exit 1; }
+	@rm -f $(O)-fuzz-probe
+
 bench: $(BENCHES) $(TOOLS)
 	CC="$(CC)" BENCH_CFLAGS="$(OPT) $(CFLAGS)" BENCH_QUICK="$(BENCH_QUICK)" \
 	    sh bench/run.sh $(O)
@@ -473,6 +506,7 @@ trade: $(O)/bench/trade $(TOOLS)
 trade-deps: bench-deps
 
 split: $(TOOLS)
+	@command -v python3 >/dev/null 2>&1 || { echo "split: python3 not found: apt-get install python3"; exit 1; }
 	python3 bench/split.py $(O) $(SPLIT_ARGS)
 
 # Instructions a ray of the default, brute force and brute force with the
@@ -538,6 +572,7 @@ install-cmake:
 # runs each.
 IC := $(abspath $(O))/install-check
 install-check: $(TOOLS) $(STATIC) $(SHARED)
+	@command -v $(PKG_CONFIG) >/dev/null 2>&1 || { echo "install-check: $(PKG_CONFIG) not found: apt-get install pkg-config"; exit 1; }
 	rm -rf $(IC)
 	$(MAKE) --no-print-directory install DESTDIR=$(IC)/root PREFIX=/usr/local
 	PKG_CONFIG_PATH=$(IC)/root/usr/local/lib/pkgconfig PKG_CONFIG_SYSROOT_DIR=$(IC)/root \
