@@ -226,6 +226,38 @@ static void test_thread_hook(void **state)
     assert_true(img_eq(&a, &c));
     ec_render_destroy(r2);
 
+    /* small stacks, as an RTOS gives: 64 KiB workers render every
+     * method */
+    {
+        world small;
+        ec_render *r3, *r4;
+        ec_camera cam;
+        ec_settings st;
+        int32_t m;
+        ec_ctx_desc_init(&cd);
+        cd.thread_stack_size = 65536;
+        world_open(&small, &cd);
+        assert_int_equal(mk_render(&small, 3, &r3), EC_OK);
+        assert_int_equal(mk_render(&plain, 1, &r4), EC_OK);
+        for (m = 0; m < EC_N_METHODS; m++) {
+            memset(&cam, 0, sizeof cam);
+            cam.eye[2] = -30.0f;
+            cam.forward[2] = 1.0f;
+            cam.up[1] = 1.0f;
+            cam.fov_deg = 50.0f;
+            ec_settings_init(&st);
+            st.method = m;
+            assert_int_equal(ec_render_run(r3, &cam, &st, NULL, NULL, NULL), EC_OK);
+            assert_int_equal(ec_render_run(r4, &cam, &st, NULL, NULL, NULL), EC_OK);
+            assert_memory_equal(ec_render_output(r3, EC_OUT_RGBA),
+                                ec_render_output(r4, EC_OUT_RGBA),
+                                sizeof(float) * 4 * NPX);
+        }
+        ec_render_destroy(r4);
+        ec_render_destroy(r3);
+        world_close(&small);
+    }
+
     ec_render_destroy(r0);
     world_close(&hooked);
     world_close(&plain);
