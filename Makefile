@@ -414,12 +414,17 @@ nosimd:
 	    echo "nosimd: SIMD=0 build contains SIMD kernels"; exit 1; fi
 	@echo "nosimd: SIMD=0 build passes the suite with the scalar path only"
 
+# (also without the clock: EC_CLOCK=0, where tests/test_port.c checks
+# that the timings come from the clock hook or read 0)
 nothreads:
-	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 WITH_DICOM=0 \
-	    WERROR=$(WERROR) $(O)-nothreads/libendocast.a
-	@if nm $(O)-nothreads/libendocast.a | grep -q pthread_create; then \
+	$(MAKE) O=$(O)-nothreads-noclock EC_THREADS=0 EC_CLOCK=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 WITH_DICOM=0 \
+	    WERROR=$(WERROR) $(O)-nothreads-noclock/libendocast.a $(O)-nothreads-noclock/tests/test_port
+	@if nm $(O)-nothreads-noclock/libendocast.a | grep -q pthread_create; then \
 	    echo "nothreads: EC_THREADS=0 build references pthread_create"; exit 1; fi
-	@echo "nothreads: EC_THREADS=0 build has no pthread_create"
+	@if nm $(O)-nothreads-noclock/libendocast.a | grep -q 'U clock_gettime'; then \
+	    echo "nothreads: EC_CLOCK=0 build references clock_gettime"; exit 1; fi
+	$(O)-nothreads-noclock/tests/test_port
+	@echo "nothreads: EC_THREADS=0 EC_CLOCK=0 build has no pthread_create and no clock_gettime, and passes test_port"
 
 headers:
 	@command -v $(CXX) >/dev/null 2>&1 || { echo "headers: $(CXX) not found: apt-get install g++ (or set CXX)"; exit 1; }
@@ -618,4 +623,4 @@ uninstall:
 	rm -f $(DESTDIR)$(BINDIR)/endocast-render $(DESTDIR)$(BINDIR)/endocast-phantom
 
 clean:
-	rm -rf $(O) $(O)-asan $(O)-asan-sse41 $(O)-tsan $(O)-nothreads $(O)-nosimd $(O)-fuzz
+	rm -rf $(O) $(O)-asan $(O)-asan-sse41 $(O)-tsan $(O)-nothreads $(O)-nothreads-noclock $(O)-deps $(O)-musl $(O)-nosimd $(O)-fuzz
