@@ -342,8 +342,10 @@ check-asan-sse41: san-check
 	    EC_LOSSLESS_CASES=$${EC_LOSSLESS_CASES:-1000} check
 check-tsan: san-check
 	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
-	    LDFLAGS="-fsanitize=thread" EC_TSAN_ONLY=1 $(O)-tsan/tests/test_threads
+	    LDFLAGS="-fsanitize=thread" EC_TSAN_ONLY=1 $(O)-tsan/tests/test_threads \
+	    $(O)-tsan/tests/test_port
 	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_threads
+	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_port
 sanitize: check-asan check-asan-sse41 check-tsan
 
 # valgrind memcheck (no sanitizer build): the CLI on a phantom fly-through
