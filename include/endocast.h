@@ -101,7 +101,8 @@ enum {
     EC_EIO = 8,           /* file could not be opened, read or written */
     EC_EFORMAT = 9,       /* malformed file contents */
     EC_ENOTF = 10,        /* render called before a transfer function was set */
-    EC_ETHREAD = 11       /* worker threads could not be created */
+    EC_ETHREAD = 11       /* worker threads could not be created (or a
+                             thread_start hook failed) */
 };
 
 /* A static, never-NULL description of a status code ("unknown status" for

@@ -238,8 +238,10 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         ec__free(ctx, r);
         if (st == EC_ENOMEM)
             return EC_CTX_FAIL(ctx, st, "render: out of memory for the pool");
-        return EC_CTX_FAIL(ctx, st, "render: could not start %d threads",
-                           (int)nt);
+        return EC_CTX_FAIL(ctx, st, "render: could not start %d threads%s",
+                           (int)nt, ctx->thread_start
+                                        ? " (or a thread_start hook failed)"
+                                        : "");
     }
     r->msg[0] = '\0';
     ec__count_add(&((ec_pyramid *)(void *)pyr)->users, 1);

@@ -218,6 +218,7 @@ static void test_thread_hook(void **state)
     assert_int_equal(mk_render(&hooked, 5, &r2), EC_ETHREAD);
     assert_null(r2);
     assert_int_equal(h.calls, 4);
+    assert_non_null(strstr(ec_ctx_last_error(hooked.ctx), "thread_start"));
 #endif
     /* and the ctx still makes working renderers */
     h.fail_from = 1000;
