@@ -19,7 +19,8 @@
  * compile-time checks in src/ctx.c.
  *
  * Objects and their life cycle
- *   ec_ctx      allocator, limits, last error message of setup calls.
+ *   ec_ctx      allocator, limits, the thread-start and clock hooks, last
+ *               error message of setup calls.
  *   ec_volume   scalar field (u8/u16/i16/f32), copied or borrowed.
  *   ec_pyramid  min/max block hierarchy of one volume (TF independent).
  *   ec_tf       transfer function table (SPEC section 2).
