@@ -6,8 +6,10 @@
  * -DEC_DEPS_HEADER='"my_deps.h"': that header is then included instead of
  * the rest of this one and must define every name below.
  *
- * What the core calls is named ec_<function>; nothing in src/ outside this
- * file names a libc function (make deps-gate checks it on the objects).
+ * What the core calls is named ec_<function>; no other file of the core
+ * (the files of src/ and src/simd/; the optional I/O part in src/io/ is
+ * not the core)
+ * names a libc function (make deps-gate checks it on the objects).
  * The wrappers are macros or static inline functions: they add no call.
  *
  * Three sections are only read by the module that needs them, so that the
