@@ -7,9 +7,8 @@
  * every IEEE 754 target that evaluates double in double
  * (FLT_EVAL_METHOD 0; the build has no FMA contraction).
  *
- * They are accurate to a few units in the last place of a double, pow to
- * 4 + 2 |y ln x| of them (tests/test_math.c bounds the error against the
- * C library's), which is
+ * They are accurate to a few units in the last place of a double
+ * (tests/test_math.c bounds the error against the C library's), which is
  * far below what the renderer keeps: tan(fov/2) and the opacity
  * correction are rounded to float, and atan and sin only set the
  * progressive_paper method's radii. None is in a per-sample loop except
@@ -17,8 +16,9 @@
  *
  * Methods: Cody-Waite reduction by pi/2 (three pieces of 33, 33 and 53
  * bits) and Taylor polynomials on [-pi/4, pi/4]; log through
- * s = f / (2 + f) and the odd series of 2 atanh(s); exp by reduction to
- * |r| <= ln(2)/2 and its Taylor polynomial; atan by reduction to
+ * s = f / (2 + f) and the odd series of 2 atanh(s), kept as a sum of two
+ * doubles (Dekker's exact product and sum) so that y log x loses nothing
+ * in pow; exp by reduction to |r| <= ln(2)/2 and its Taylor polynomial; atan by reduction to
  * |u| <= tan(pi/8) and its Taylor series.
  */
 #include "ec_math.h"
@@ -166,12 +166,32 @@ double ec__atan(double x)
     return x < 0.0 ? -y : y;
 }
 
-/* log(x), x > 0 finite. */
-static double log_pos(double x)
+/* a + b = *s + *e exactly (|a|, |b| any order) */
+static void two_sum(double a, double b, double *s, double *e)
+{
+    double t = a + b, bb = t - a;
+    *s = t;
+    *e = (a - (t - bb)) + (b - bb);
+}
+
+/* a * b = *p + *e exactly (Dekker's product: no FMA; |a|, |b| < 2^995) */
+static void two_prod(double a, double b, double *p, double *e)
+{
+    const double sp = 134217729.0; /* 2^27 + 1 */
+    double ca = sp * a, cb = sp * b;
+    double ah = ca - (ca - a), al = a - ah;
+    double bh = cb - (cb - b), bl = b - bh;
+    double t = a * b;
+    *p = t;
+    *e = ((ah * bh - t) + ah * bl + al * bh) + al * bl;
+}
+
+/* log(x) = *hi + *lo to about 2^-60 relative, x > 0 finite. */
+static void log_pos(double x, double *hi, double *lo)
 {
     uint64_t b = double_to_bits(x);
     int32_t k = 0;
-    double m, f, s, z, R, hfsq;
+    double m, f, uh, ul, sh, sl, p, pe, z, R, t, h, e;
     if ((b >> 52) == 0) { /* subnormal */
         x *= 0x1p54;
         b = double_to_bits(x);
@@ -184,9 +204,14 @@ static double log_pos(double x)
         k++;
     }
     f = m - 1.0; /* exact: m in (sqrt(2)/2, sqrt(2)] */
-    s = f / (2.0 + f);
-    z = s * s;
-    /* 2 atanh(s) = 2s + s R, R = sum 2 z^i / (2i + 1), |s| < 0.172 */
+    /* s = f / (2 + f) = sh + sl */
+    two_sum(2.0, f, &uh, &ul);
+    sh = f / uh;
+    two_prod(sh, uh, &p, &pe);
+    sl = (((f - p) - pe) - sh * ul) / uh;
+    /* log(1 + f) = 2 atanh(s) = 2s + s R, R = sum 2 z^i / (2i + 1):
+     * |s| < 0.172, s R is below 1 % of the result */
+    z = sh * sh;
     R = 2.0 / 21.0;
     R = 2.0 / 19.0 + z * R;
     R = 2.0 / 17.0 + z * R;
@@ -197,22 +222,24 @@ static double log_pos(double x)
     R = 2.0 / 7.0 + z * R;
     R = 2.0 / 5.0 + z * R;
     R = 2.0 / 3.0 + z * R;
-    R = z * R;
-    /* 2s = f - f^2 / 2 + s f^2 / 2 */
-    hfsq = 0.5 * f * f;
-    return (double)k * LN2_HI -
-           ((hfsq - (s * (hfsq + R) + (double)k * LN2_LO)) - f);
+    t = sh * (z * R);
+    /* + k ln 2; k * LN2_HI is exact */
+    two_sum((double)k * LN2_HI, 2.0 * sh, &h, &e);
+    e += 2.0 * sl + t + (double)k * LN2_LO;
+    two_sum(h, e, hi, lo);
 }
 
-/* exp(y), y finite. */
-static double exp_fin(double y)
+/* exp(y + yl), y finite, |yl| <= 2^-52 |y| (about). */
+static double exp_fin(double y, double yl)
 {
     int32_t n;
     double r, p, e;
     if (y > 709.782712893384) return (double)INFINITY;
     if (y < -745.2) return 0.0;
     n = round_i(y * INV_LN2);
-    r = (y - (double)n * LN2_HI) - (double)n * LN2_LO;
+    /* y - n LN2_HI is exact: both are multiples of the ulp of y or of
+     * 2^-42, and the difference is below ln(2)/2 + a little */
+    r = (y - (double)n * LN2_HI) + (yl - (double)n * LN2_LO);
     /* exp(r) - 1 - r, |r| <= 0.347 + a little: Taylor to r^13 */
     p = 1.0 / 6227020800.0;
     p = 1.0 / 479001600.0 + r * p;
@@ -242,5 +269,12 @@ double ec__pow(double x, double y)
     if (x - x != 0.0) return y > 0.0 ? x : 0.0; /* +inf */
     if (y - y != 0.0) /* y = +-inf */
         return (x < 1.0) == (y > 0.0) ? 0.0 : (double)INFINITY;
-    return exp_fin(y * log_pos(x));
+    {
+        double lh, ll, ph, pl;
+        log_pos(x, &lh, &ll);
+        if (ec_fabs(y) > 0x1p990) /* beyond two_prod's range: y log x is */
+            return (x < 1.0) == (y > 0.0) ? 0.0 : (double)INFINITY; /* huge */
+        two_prod(y, lh, &ph, &pl);
+        return exp_fin(ph, pl + y * ll);
+    }
 }

@@ -1,8 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * The library's own elementary functions (ec_math.c): the same bits with
- * every C library. Accurate to a few ulps of a double (ec__pow: to
- * 4 + 2 |y ln x| ulps).
+ * every C library. Accurate to a few ulps of a double.
  */
 #ifndef EC_MATH_H
 #define EC_MATH_H

@@ -1,8 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * The library's own elementary functions (src/ec_math.c): within a few
- * ulps of the C library's (pow: within 4 + 2 |y ln x|) on the ranges the
- * renderer uses and beyond,
+ * ulps of the C library's on the ranges the renderer uses and beyond,
  * the special values, and tan(fov/2) and the opacity correction rounded
  * to float as the C library's give them (make musl-gate checks that they
  * are the same bits on glibc and musl).
@@ -91,11 +90,19 @@ static void test_pow(void **state)
         double x = u01(), y = u01() * 64.0, e;
         if (i % 4 == 3) x = ldexp(u01() + 0.5, -(int)(u01() * 1000));
         if (i % 5 == 4) y = u01() * 0.01;
-        /* the error of exp(y log x) grows with |y log x| */
-        e = ulps(ec__pow(x, y), pow(x, y)) / (4.0 + 2.0 * fabs(y * log(x)));
+        e = ulps(ec__pow(x, y), pow(x, y));
         if (pow(x, y) >= DBL_MIN && e > worst) worst = e;
     }
-    assert_true(worst <= 1.0);
+    assert_true(worst <= 4.0);
+    /* large |y log x|: y log x is kept in two doubles */
+    for (i = 0; i < 100000; i++) {
+        double x = ldexp(u01() + 0.5, -(int)(u01() * 60)), y = u01() * 700.0 / 42.0;
+        double e = ulps(ec__pow(x, y), pow(x, y));
+        if (pow(x, y) >= DBL_MIN) assert_true(e <= 4.0);
+        x = 1.0 + u01() * 0.001;
+        y = u01() * 600000.0;
+        assert_true(ulps(ec__pow(x, y), pow(x, y)) <= 4.0);
+    }
     /* the opacity correction of src/tf.c on float opacities: the same
      * float as the C library's pow gives, but for a rare rounding */
     for (i = 0; i < 200000; i++) {
