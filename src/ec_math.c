@@ -2,10 +2,12 @@
 /*
  * The elementary functions the image depends on whose results differ
  * between C libraries (glibc and musl give different bits for tan, pow,
- * atan and sin on some inputs): computed here with + - * / and the exact
- * sqrt only, so that they give the same bits with every C library, on
- * every IEEE 754 target that evaluates double in double
- * (FLT_EVAL_METHOD 0; the build has no FMA contraction).
+ * atan and sin on some inputs): computed here with + - * / only, so that
+ * they give the same bits with every C library, on every IEEE 754 target
+ * that evaluates double in double (FLT_EVAL_METHOD 0) and compiles this
+ * file without contracting a * b + c into fused multiply-adds (the
+ * Makefile's -ffp-contract=off; the pragma below for compilers that read
+ * it): Dekker's exact product below depends on it.
  *
  * They are accurate to a few units in the last place of a double
  * (tests/test_math.c bounds the error against the C library's), which is
@@ -18,10 +20,14 @@
  * bits) and Taylor polynomials on [-pi/4, pi/4]; log through
  * s = f / (2 + f) and the odd series of 2 atanh(s), kept as a sum of two
  * doubles (Dekker's exact product and sum) so that y log x loses nothing
- * in pow; exp by reduction to |r| <= ln(2)/2 and its Taylor polynomial; atan by reduction to
- * |u| <= tan(pi/8) and its Taylor series.
+ * in pow; exp by reduction to |r| <= ln(2)/2 and its Taylor polynomial;
+ * atan by reduction to |u| <= tan(pi/8) and its Taylor series.
  */
 #include "ec_math.h"
+
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
 
 /* pi/2 in three pieces: the first two have 33 significant bits, so that
  * n * piece is exact for |n| < 2^20 */
