@@ -18,10 +18,16 @@
 #   make count           instructions a ray (callgrind) of the default,
 #                        brute and brute field; fails above COUNT_MAX
 #   make deps            install the Debian packages the build needs (root)
+#   make deps-gate       the porting surface: the core names no libc, libm,
+#                        thread or clock function but through src/ec_deps.h
+#   make musl-gate       the same image bits built on glibc and on musl
+#                        (docs/PORTING.md)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 WITH_DICOM=0/1
 #          (default: detected),
-#          EC_THREADS=0 (no pthreads), WERROR=1, O= (build directory)
+#          EC_THREADS=0 (no pthreads), EC_CLOCK=0 (no clock_gettime:
+#          timings from ec_ctx_desc.clock_fn or 0), WERROR=1, O= (build
+#          directory)
 
 # The version has one source: the header's EC_VERSION_* macros.
 ec_ver = $(shell sed -n 's/^\#define EC_VERSION_$(1) \([0-9][0-9]*\).*/\1/p' include/endocast.h)
@@ -42,6 +48,7 @@ CXX ?= c++
 PKG_CONFIG ?= pkg-config
 O ?= build
 EC_THREADS ?= 1
+EC_CLOCK ?= 1
 
 have = $(shell $(PKG_CONFIG) --exists $(1) 2>/dev/null && echo 1 || echo 0)
 WITH_PNG ?= $(call have,libpng)
@@ -61,7 +68,7 @@ OPT ?= -O3 -g
 # -ffp-contract=off: no fused multiply-add, so every path rounds alike.
 BASEFLAGS := $(WARN) $(OPT) -ffp-contract=off -fno-math-errno \
              -fvisibility=hidden -Iinclude -Isrc -DEC_BUILD \
-             -DEC_THREADS=$(EC_THREADS)
+             -DEC_THREADS=$(EC_THREADS) -DEC_CLOCK=$(EC_CLOCK)
 CFLAGS ?=
 LDFLAGS ?=
 ALL_CFLAGS = $(BASEFLAGS) $(CFLAGS)
@@ -127,7 +134,7 @@ CORE_SRC := src/ctx.c src/volume.c src/pyramid.c src/tf.c src/camera.c \
             src/classify.c src/distance.c src/ray.c src/jump.c src/shade.c \
             src/march.c src/march_double.c src/corridor.c src/startbuf.c \
             src/render.c src/frame_setup.c src/levels.c src/sched.c src/cpu.c \
-            src/simd/dispatch.c src/simd/scalar.c \
+            src/ec_math.c src/simd/dispatch.c src/simd/scalar.c \
             $(SIMD_SRC)
 IO_SRC := src/io/png.c src/io/exr.c src/io/nrrd.c src/io/text.c src/io/path.c
 ifeq ($(WITH_DICOM),1)
@@ -154,7 +161,7 @@ BENCH_SRC := $(wildcard bench/bench_*.c)
 BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline $(O)/bench/ab
 
 .PHONY: all lib tools examples check check-python sanitize check-asan check-ubsan check-tsan \
-        gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
+        gates deps-gate musl-gate nothreads nosimd headers fuzz valgrind check-asan-sse41 \
         demo bench bench-deps split count trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
 
@@ -251,6 +258,12 @@ $(O)/examples/%: examples/%.c include/endocast.h include/ec_io.h $(STATIC)
 	    $(STATIC) $(LDFLAGS) $(IO_LIBS) $(CORE_LIBS)
 
 # Tests link the static library so that they can reach internal functions.
+# cmocka is checked before any of them compiles.
+$(TESTS): | cmocka-check
+.PHONY: cmocka-check
+cmocka-check:
+	@if [ "$(HAVE_CMOCKA)" != 1 ]; then \
+	    echo "cmocka not found: apt-get install libcmocka-dev (or: make deps)"; exit 1; fi
 $(O)/tests/%: tests/%.c tests/ec_test.h $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(IO_CFLAGS) -Wno-missing-prototypes -o $@ $< $(STATIC) \
@@ -304,22 +317,35 @@ check-python: $(TOOLS)
 SAN_COMMON := OPT="-O1 -g -fno-omit-frame-pointer" WERROR=$(WERROR)
 # float-cast-overflow and float-divide-by-zero are not part of "undefined".
 ASAN_FLAGS := -fsanitize=address,undefined,float-cast-overflow,float-divide-by-zero
-check-asan:
+# The sanitizer runtimes of $(CC), checked before the sanitizer builds.
+.PHONY: san-check
+san-check:
+	@mkdir -p $(O)
+	@printf 'int main(void) { return 0; }\n' > $(O)/san_probe.c
+	@for f in address,undefined thread; do \
+	    $(CC) -fsanitize=$$f $(O)/san_probe.c -o $(O)/san_probe >/dev/null 2>&1 || { \
+	    echo "sanitize: $(CC) cannot link -fsanitize=$$f: install its runtime" \
+	         "(gcc $$($(CC) -dumpversion | cut -d. -f1): apt-get install libgcc-$$($(CC) -dumpversion | cut -d. -f1)-dev," \
+	         "which brings libasan, libubsan and libtsan; clang N: apt-get install libclang-rt-N-dev)"; exit 1; }; done
+	@rm -f $(O)/san_probe $(O)/san_probe.c
+check-asan: san-check
 	$(MAKE) O=$(O)-asan $(SAN_COMMON) \
 	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all" \
 	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 check
 check-ubsan: check-asan
 # The same suite with the SSE4.1 kernels as the best ISA (EC_ISA_MAX caps
 # what the build reports), so ASan sees every kernel's loads.
-check-asan-sse41:
+check-asan-sse41: san-check
 	$(MAKE) O=$(O)-asan-sse41 $(SAN_COMMON) \
 	    CFLAGS="$(ASAN_FLAGS) -fno-sanitize-recover=all -DEC_ISA_MAX=2" \
 	    LDFLAGS="$(ASAN_FLAGS)" SKIP_CTYPES=1 \
 	    EC_LOSSLESS_CASES=$${EC_LOSSLESS_CASES:-1000} check
-check-tsan:
+check-tsan: san-check
 	$(MAKE) O=$(O)-tsan $(SAN_COMMON) CFLAGS="-fsanitize=thread" \
-	    LDFLAGS="-fsanitize=thread" EC_TSAN_ONLY=1 $(O)-tsan/tests/test_threads
+	    LDFLAGS="-fsanitize=thread" EC_TSAN_ONLY=1 $(O)-tsan/tests/test_threads \
+	    $(O)-tsan/tests/test_port
 	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_threads
+	TSAN_OPTIONS="halt_on_error=1" $(O)-tsan/tests/test_port
 sanitize: check-asan check-asan-sse41 check-tsan
 
 # valgrind memcheck (no sanitizer build): the CLI on a phantom fly-through
@@ -340,7 +366,46 @@ valgrind: $(O)/tests/test_api $(O)/tests/test_io $(TOOLS)
 
 # Release gates: only ec_* exported; a no-threads build has no pthread
 # symbols; the public headers compile as C99 -pedantic and as C++.
-gates: symbols nothreads nosimd headers install-check
+gates: symbols nothreads nosimd headers install-check deps-gate musl-gate
+
+# The porting surface (docs/PORTING.md): the core built with a port's
+# ec_deps.h (tests/port/port_deps.h) names nothing but what that header
+# maps and the compiler-runtime allowlist; EC_THREADS=0 EC_CLOCK=0 builds
+# name no thread or clock function; again with the ARM cross compilers
+# when they are installed. Compiles only.
+deps-gate:
+	@sh tests/port/deps_gate.sh $(O)-deps "$(CC)" "$(ALL_CFLAGS)" $(CORE_SRC)
+
+# The image's dependence on the C library (docs/PORTING.md):
+# tests/port/libc_bits.c built against glibc and against musl (static, the
+# core built again with musl-gcc in $(O)-musl) prints hashes of renders of
+# a phantom (every method, both precisions, non-integer shininess), of the
+# library's own tan/sin/atan/pow and of libm's powf; the two outputs must
+# be the same. Needs musl-gcc (apt-get install musl-tools).
+MUSL_CC ?= musl-gcc
+musl-gate: $(STATIC)
+	@command -v $(MUSL_CC) >/dev/null 2>&1 || { \
+	    echo "musl-gate: $(MUSL_CC) not found: apt-get install musl-tools"; exit 1; }
+	$(MAKE) --no-print-directory O=$(O)-musl CC=$(MUSL_CC) WITH_PNG=0 WITH_EXR=0 \
+	    WITH_ZLIB=0 WITH_DICOM=0 WERROR=$(WERROR) $(O)-musl/libendocast.a
+	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes -o $(O)/libc_bits tests/port/libc_bits.c \
+	    $(STATIC) $(LDFLAGS) $(CORE_LIBS)
+	$(MUSL_CC) $(ALL_CFLAGS) -Wno-missing-prototypes -static -o $(O)-musl/libc_bits \
+	    tests/port/libc_bits.c $(O)-musl/libendocast.a $(CORE_LIBS)
+	@$(O)/libc_bits > $(O)/libc_bits.glibc && $(O)-musl/libc_bits > $(O)-musl/libc_bits.musl; \
+	    grep '^info' $(O)/libc_bits.glibc > $(O)/libc_bits.info.glibc; \
+	    grep '^info' $(O)-musl/libc_bits.musl > $(O)/libc_bits.info.musl; \
+	    if cmp -s $(O)/libc_bits.info.glibc $(O)/libc_bits.info.musl; then \
+	        echo "musl-gate: (libm's tan, sin, atan, pow: the same on these inputs)"; \
+	    else echo "musl-gate: (libm's tan, sin, atan, pow differ between glibc and musl:" \
+	        "$$(diff $(O)/libc_bits.info.glibc $(O)/libc_bits.info.musl | grep -c '^<') of 4 hashes; not used by the library)"; fi; \
+	    grep -v '^info' $(O)/libc_bits.glibc > $(O)/libc_bits.cmp.glibc; \
+	    grep -v '^info' $(O)-musl/libc_bits.musl > $(O)/libc_bits.cmp.musl; \
+	    if ! cmp -s $(O)/libc_bits.cmp.glibc $(O)/libc_bits.cmp.musl; then \
+	        echo "musl-gate: glibc and musl builds differ:"; \
+	        diff $(O)/libc_bits.cmp.glibc $(O)/libc_bits.cmp.musl | head -20; exit 1; fi; \
+	    echo "musl-gate: glibc and musl give the same bits ($$(grep -c '^render' $(O)/libc_bits.cmp.glibc) renders," \
+	        "ec__tan/sin/atan/pow, libm powf)"
 
 # The portable build: SIMD kernels switched off, the whole suite must pass
 # (EC_LOSSLESS_CASES keeps it short; the default build runs the full set).
@@ -351,14 +416,20 @@ nosimd:
 	    echo "nosimd: SIMD=0 build contains SIMD kernels"; exit 1; fi
 	@echo "nosimd: SIMD=0 build passes the suite with the scalar path only"
 
+# (also without the clock: EC_CLOCK=0, where tests/test_port.c checks
+# that the timings come from the clock hook or read 0)
 nothreads:
-	$(MAKE) O=$(O)-nothreads EC_THREADS=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 WITH_DICOM=0 \
-	    WERROR=$(WERROR) $(O)-nothreads/libendocast.a
-	@if nm $(O)-nothreads/libendocast.a | grep -q pthread_create; then \
+	$(MAKE) O=$(O)-nothreads-noclock EC_THREADS=0 EC_CLOCK=0 WITH_PNG=0 WITH_EXR=0 WITH_ZLIB=0 WITH_DICOM=0 \
+	    WERROR=$(WERROR) $(O)-nothreads-noclock/libendocast.a $(O)-nothreads-noclock/tests/test_port
+	@if nm $(O)-nothreads-noclock/libendocast.a | grep -q pthread_create; then \
 	    echo "nothreads: EC_THREADS=0 build references pthread_create"; exit 1; fi
-	@echo "nothreads: EC_THREADS=0 build has no pthread_create"
+	@if nm $(O)-nothreads-noclock/libendocast.a | grep -q 'U clock_gettime'; then \
+	    echo "nothreads: EC_CLOCK=0 build references clock_gettime"; exit 1; fi
+	$(O)-nothreads-noclock/tests/test_port
+	@echo "nothreads: EC_THREADS=0 EC_CLOCK=0 build has no pthread_create and no clock_gettime, and passes test_port"
 
 headers:
+	@command -v $(CXX) >/dev/null 2>&1 || { echo "headers: $(CXX) not found: apt-get install g++ (or set CXX)"; exit 1; }
 	@mkdir -p $(O)
 	printf '#include "endocast.h"\n#include "ec_io.h"\nint main(void) { return (int)ec_version_number() == 0; }\n' > $(O)/hdr.c
 	$(CC) -std=c99 -pedantic -Wall -Wextra -Werror -Iinclude -c $(O)/hdr.c -o $(O)/hdr_c.o
@@ -401,7 +472,7 @@ fuzz-build: $(FUZZ_BINS)
 
 # The sub-make decides what is stale; the targets relink only when the
 # archive changed.
-$(FUZZ_O)/libendocast.a: fuzz-lib-force
+$(FUZZ_O)/libendocast.a: fuzz-lib-force | fuzz-check
 	@$(MAKE) --no-print-directory O=$(FUZZ_O) CC=$(FUZZ_CC) CXX=$(FUZZ_CXX) \
 	    OPT="$(FUZZ_OPT)" CFLAGS="-fsanitize=fuzzer-no-link $(FUZZ_SAN)" \
 	    LDFLAGS= WERROR=$(WERROR) $@
@@ -421,6 +492,17 @@ fuzz-smoke:
 fuzz-deps:
 	FUZZ_CC=$(FUZZ_CC) sh tests/fuzz/deps.sh
 
+# Before building anything for make fuzz: the compiler and its libFuzzer
+# runtime, with the step that installs them when they are missing.
+.PHONY: fuzz-check
+fuzz-check:
+	@command -v $(FUZZ_CC) >/dev/null 2>&1 || { \
+	    echo "fuzz: $(FUZZ_CC) not found: run sh tests/fuzz/deps.sh (make fuzz-deps) as root, or set FUZZ_CC=clang-N"; exit 1; }
+	@printf 'int LLVMFuzzerTestOneInput(const unsigned char *d, unsigned long n);\nint LLVMFuzzerTestOneInput(const unsigned char *d, unsigned long n) { (void)d; (void)n; return 0; }\n' | \
+	    $(FUZZ_CC) -x c -fsanitize=fuzzer,address,undefined - -o $(O)-fuzz-probe >/dev/null 2>&1 || { \
+	    echo "fuzz: $(FUZZ_CC) cannot link -fsanitize=fuzzer (no libFuzzer runtime): run sh tests/fuzz/deps.sh (make fuzz-deps) as root"; exit 1; }
+	@rm -f $(O)-fuzz-probe
+
 bench: $(BENCHES) $(TOOLS)
 	CC="$(CC)" BENCH_CFLAGS="$(OPT) $(CFLAGS)" BENCH_QUICK="$(BENCH_QUICK)" \
 	    sh bench/run.sh $(O)
@@ -431,6 +513,7 @@ trade: $(O)/bench/trade $(TOOLS)
 trade-deps: bench-deps
 
 split: $(TOOLS)
+	@command -v python3 >/dev/null 2>&1 || { echo "split: python3 not found: apt-get install python3"; exit 1; }
 	python3 bench/split.py $(O) $(SPLIT_ARGS)
 
 # Instructions a ray of the default, brute force and brute force with the
@@ -496,6 +579,7 @@ install-cmake:
 # runs each.
 IC := $(abspath $(O))/install-check
 install-check: $(TOOLS) $(STATIC) $(SHARED)
+	@command -v $(PKG_CONFIG) >/dev/null 2>&1 || { echo "install-check: $(PKG_CONFIG) not found: apt-get install pkg-config"; exit 1; }
 	rm -rf $(IC)
 	$(MAKE) --no-print-directory install DESTDIR=$(IC)/root PREFIX=/usr/local
 	PKG_CONFIG_PATH=$(IC)/root/usr/local/lib/pkgconfig PKG_CONFIG_SYSROOT_DIR=$(IC)/root \
@@ -541,4 +625,4 @@ uninstall:
 	rm -f $(DESTDIR)$(BINDIR)/endocast-render $(DESTDIR)$(BINDIR)/endocast-phantom
 
 clean:
-	rm -rf $(O) $(O)-asan $(O)-asan-sse41 $(O)-tsan $(O)-nothreads $(O)-nosimd $(O)-fuzz
+	rm -rf $(O) $(O)-asan $(O)-asan-sse41 $(O)-tsan $(O)-nothreads $(O)-nothreads-noclock $(O)-deps $(O)-musl $(O)-nosimd $(O)-fuzz

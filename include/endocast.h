@@ -19,7 +19,8 @@
  * compile-time checks in src/ctx.c.
  *
  * Objects and their life cycle
- *   ec_ctx      allocator, limits, last error message of setup calls.
+ *   ec_ctx      allocator, limits, the thread-start and clock hooks, last
+ *               error message of setup calls.
  *   ec_volume   scalar field (u8/u16/i16/f32), copied or borrowed.
  *   ec_pyramid  min/max block hierarchy of one volume (TF independent).
  *   ec_tf       transfer function table (SPEC section 2).
@@ -101,7 +102,8 @@ enum {
     EC_EIO = 8,           /* file could not be opened, read or written */
     EC_EFORMAT = 9,       /* malformed file contents */
     EC_ENOTF = 10,        /* render called before a transfer function was set */
-    EC_ETHREAD = 11       /* worker threads could not be created */
+    EC_ETHREAD = 11       /* worker threads could not be created (or a
+                             thread_start hook failed) */
 };
 
 /* A static, never-NULL description of a status code ("unknown status" for
@@ -123,6 +125,25 @@ typedef struct ec_allocator {
  * that ec_ctx_last_error / ec_render_last_error return afterwards. */
 typedef void (*ec_error_fn)(void *user, ec_status status, const char *msg);
 
+/* Optional thread-start hook (RTOS and real-time ports): called on each
+ * worker thread a renderer starts (ec_render_create with n_threads > 1),
+ * on that thread, before it renders anything, with worker in
+ * [1, n_threads) (the caller's thread is worker 0 and is not started).
+ * It may set the thread's priority, CPU affinity or name with the
+ * platform's calls. ec_render_create returns after every worker's hook
+ * has returned; a nonzero return from any of them makes it fail with
+ * EC_ETHREAD (the threads already started are joined). Calls of one
+ * renderer's hooks may run concurrently on different threads. A build
+ * without threads (make EC_THREADS=0) starts none and never calls it. */
+typedef int32_t (*ec_thread_fn)(void *user, int32_t worker);
+
+/* Optional clock: milliseconds of a monotonic clock, for the timings of
+ * ec_frame_stats and ec_level_stats. Called on the thread that called
+ * ec_render_run, a few times a frame; NULL uses the platform's
+ * (clock_gettime), and a build without a clock (make EC_CLOCK=0) reports
+ * 0 for every timing unless this is set. */
+typedef double (*ec_clock_fn)(void *user);
+
 /* ------------------------------------------------------------------- ctx */
 
 typedef struct ec_ctx ec_ctx;
@@ -140,6 +161,15 @@ typedef struct ec_ctx_desc {
                                   or ec_render_set_tf that would pass it
                                   fails with EC_EOVERFLOW before the
                                   allocation; 0: no limit */
+    /* appended fields: a smaller struct_size leaves them NULL / 0 */
+    ec_thread_fn thread_start; /* may be NULL */
+    void *thread_user;
+    uint64_t thread_stack_size; /* stack bytes of each worker thread
+                                   (rounded up to the platform's minimum
+                                   and to 64 KiB); 0: the platform's
+                                   default */
+    ec_clock_fn clock_fn;       /* may be NULL */
+    void *clock_user;
 } ec_ctx_desc;
 
 /* Fills *desc with defaults (libc allocator, no hook, no limits). */
