@@ -280,14 +280,14 @@ static void cells_t_slab(void *arg, int32_t worker, int32_t bk)
     size_t b;
     for (bj = 0; bj < nb[1]; bj++)
         for (bi = 0; bi < nb[0]; bi++) {
-            const float *mm;
+            float mlo, mhi;
             uint64_t *w;
             b = (size_t)bi + (size_t)nb[0] * ((size_t)bj + (size_t)nb[1] * bk);
-            mm = pyr->mm + 2 * b;
+            ec__pyr_range(pyr, b, &mlo, &mhi);
             w = c->cell_t + b * (size_t)wpb;
             if (c->blk_t[b]) {
                 fill_block(w, wpb, bits, 1);
-            } else if (range_solid(tf, c, mm[0], mm[1])) {
+            } else if (range_solid(tf, c, mlo, mhi)) {
                 fill_block(w, wpb, bits, 0);
             } else {
                 int32_t i0 = bi * B, j0 = bj * B, k0 = bk * B;
@@ -421,9 +421,9 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
     for (l = 0; l < pyr->n_levels; l++) {
         size_t n = (size_t)pyr->nb[l][0] * pyr->nb[l][1] * pyr->nb[l][2];
         for (b = 0; b < n; b++) {
-            const float *mm = pyr->mm + 2 * (pyr->off[l] + b);
-            c->blk_t[pyr->off[l] + b] =
-                (uint8_t)range_clear(tf, c, mm[0], mm[1]);
+            float lo, hi;
+            ec__pyr_range(pyr, pyr->off[l] + b, &lo, &hi);
+            c->blk_t[pyr->off[l] + b] = (uint8_t)range_clear(tf, c, lo, hi);
         }
     }
     /* padded leaf neighbourhood: blocks outside the grid are clear */

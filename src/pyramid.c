@@ -9,6 +9,11 @@
  * one beyond its upper faces. Level l+1 merges 2x2x2 blocks of level l, up
  * to one root block. Built once per volume; the TF classification in
  * classify.c reads it.
+ *
+ * The pairs are stored in the volume's own type (u8, u16, i16; floats
+ * for f32): a min or max is one of the voxels, so the narrow type holds
+ * it exactly and ec__pyr_range gives back the float a float pyramid
+ * would hold.
  */
 #include "pyramid.h"
 #include "volume.h"
@@ -59,6 +64,31 @@ static void voxel_range(const ec_volume *v, int32_t i0, int32_t i1, int32_t j0,
     *mx = hi;
 }
 
+/* Stores block b's range, floats of voxels of the pyramid's type (every
+ * block has at least one voxel: dims are >= 2), so the narrow types take
+ * them exactly. */
+static void put_range(ec_pyramid *p, size_t b, float lo, float hi)
+{
+    switch (p->mm_type) {
+    case EC_U8:
+        ((uint8_t *)p->mm)[2 * b] = (uint8_t)lo;
+        ((uint8_t *)p->mm)[2 * b + 1] = (uint8_t)hi;
+        break;
+    case EC_U16:
+        ((uint16_t *)p->mm)[2 * b] = (uint16_t)lo;
+        ((uint16_t *)p->mm)[2 * b + 1] = (uint16_t)hi;
+        break;
+    case EC_I16:
+        ((int16_t *)p->mm)[2 * b] = (int16_t)lo;
+        ((int16_t *)p->mm)[2 * b + 1] = (int16_t)hi;
+        break;
+    default:
+        ((float *)p->mm)[2 * b] = lo;
+        ((float *)p->mm)[2 * b + 1] = hi;
+        break;
+    }
+}
+
 ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol, int32_t leaf,
                            ec_pyramid **out)
 {
@@ -100,15 +130,17 @@ ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol, int32_t leaf,
     }
     p->n_levels = l + 1;
     p->n_blocks = total;
-    p->mm = (float *)ec__calloc(ctx, total, 2 * sizeof(float));
+    p->mm_type = vol->type;
+    p->mm = ec__calloc(ctx, total, ec__pyr_pair_bytes(vol->type));
     if (!p->mm) {
         ec__free(ctx, p);
         return EC_CTX_FAIL(ctx, EC_ENOMEM,
                            "pyramid: out of memory for %zu blocks", total);
     }
     {   /* leaves */
+        float lo, hi;
         int32_t bi, bj, bk;
-        float *m = p->mm;
+        size_t b = 0;
         for (bk = 0; bk < p->nb[0][2]; bk++)
             for (bj = 0; bj < p->nb[0][1]; bj++)
                 for (bi = 0; bi < p->nb[0][0]; bi++) {
@@ -117,14 +149,14 @@ ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol, int32_t leaf,
                     if (i1 > p->nc[0]) i1 = p->nc[0];
                     if (j1 > p->nc[1]) j1 = p->nc[1];
                     if (k1 > p->nc[2]) k1 = p->nc[2];
-                    voxel_range(vol, i0, i1, j0, j1, k0, k1, m, m + 1);
-                    m += 2;
+                    voxel_range(vol, i0, i1, j0, j1, k0, k1, &lo, &hi);
+                    put_range(p, b++, lo, hi);
                 }
     }
     for (l = 1; l < p->n_levels; l++) {
         const int32_t *cn = p->nb[l - 1], *nn = p->nb[l];
-        const float *c = p->mm + 2 * p->off[l - 1];
-        float *m = p->mm + 2 * p->off[l];
+        const size_t c = p->off[l - 1];
+        size_t m = p->off[l];
         int32_t bi, bj, bk, di, dj, dk;
         for (bk = 0; bk < nn[2]; bk++)
             for (bj = 0; bj < nn[1]; bj++)
@@ -135,17 +167,16 @@ ec_status ec_pyramid_build(ec_ctx *ctx, const ec_volume *vol, int32_t leaf,
                             for (di = 0; di < 2; di++) {
                                 int32_t ci = 2 * bi + di, cj = 2 * bj + dj,
                                         ck = 2 * bk + dk;
-                                const float *q;
+                                float q0, q1;
                                 if (ci >= cn[0] || cj >= cn[1] || ck >= cn[2])
                                     continue;
-                                q = c + 2 * ((size_t)ci + (size_t)cn[0] *
-                                             ((size_t)cj + (size_t)cn[1] * ck));
-                                lo = q[0] < lo ? q[0] : lo;
-                                hi = q[1] > hi ? q[1] : hi;
+                                ec__pyr_range(p, c + (size_t)ci + (size_t)cn[0] *
+                                              ((size_t)cj + (size_t)cn[1] * ck),
+                                              &q0, &q1);
+                                lo = q0 < lo ? q0 : lo;
+                                hi = q1 > hi ? q1 : hi;
                             }
-                    m[0] = lo;
-                    m[1] = hi;
-                    m += 2;
+                    put_range(p, m++, lo, hi);
                 }
     }
     ec__count_add(&((ec_volume *)(void *)p->vol)->users, 1);

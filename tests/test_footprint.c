@@ -396,9 +396,118 @@ static void test_chest(void **state)
     free_scene(&s);
 }
 
+/* The compact pyramid holds the ranges a float pyramid held: for random
+ * volumes of every type (extreme values included) and leaf sizes, every
+ * block's ec__pyr_range equals the float min/max of its voxels (leaves:
+ * voxels [bB, min(bB + B, n - 1)] per axis; coarser levels: the union of
+ * their children, i.e. of the voxels of the leaves below), and each pair
+ * takes the type's own bytes. The classification reads only these
+ * floats, so its decisions are those of the float pyramid. */
+static void test_pyramid_ranges(void **state)
+{
+    static const int32_t types[4] = {EC_U8, EC_U16, EC_I16, EC_F32};
+    static const size_t pair[4] = {2, 4, 4, 8};
+    ec_ctx *ctx = (ec_ctx *)*state;
+    uint64_t seed = 12345;
+    int32_t t, rep;
+    for (t = 0; t < 4; t++)
+        for (rep = 0; rep < 6; rep++) {
+            const int32_t n[3] = {2 + (int32_t)(rep * 7 % 19),
+                                  2 + (int32_t)(rep * 5 % 13), 3 + rep};
+            const int32_t leaf = 2 + rep % 4;
+            const size_t nv = (size_t)n[0] * n[1] * n[2];
+            const size_t bpv = types[t] == EC_U8 ? 1 : (types[t] == EC_F32 ? 4 : 2);
+            unsigned char *data = malloc(nv * bpv);
+            float *fv = malloc(nv * sizeof(float));
+            ec_volume_desc vd;
+            ec_volume *vol = NULL;
+            ec_pyramid *pyr = NULL;
+            size_t i;
+            int32_t l;
+            assert_non_null(data);
+            assert_non_null(fv);
+            for (i = 0; i < nv; i++) {
+                uint32_t x;
+                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                x = (uint32_t)(seed >> 33);
+                /* a share of the type's extremes */
+                if (x % 16 == 0) x = 0;
+                else if (x % 16 == 1) x = 0xFFFFFFFFu;
+                switch (types[t]) {
+                case EC_U8: data[i] = (uint8_t)x; fv[i] = (float)data[i]; break;
+                case EC_U16: {
+                    uint16_t q = (uint16_t)(x >> 8);
+                    if (x == 0xFFFFFFFFu) q = 65535;
+                    memcpy(data + 2 * i, &q, 2); fv[i] = (float)q; break;
+                }
+                case EC_I16: {
+                    int16_t q = (int16_t)(uint16_t)(x >> 8);
+                    if (x == 0) q = -32768;
+                    else if (x == 0xFFFFFFFFu) q = 32767;
+                    memcpy(data + 2 * i, &q, 2); fv[i] = (float)q; break;
+                }
+                default: {
+                    float q = ((float)(x >> 8) - 8388608.0f) * 1e-3f;
+                    memcpy(data + 4 * i, &q, 4); fv[i] = q; break;
+                }
+                }
+            }
+            ec_volume_desc_init(&vd);
+            vd.nx = n[0]; vd.ny = n[1]; vd.nz = n[2];
+            vd.type = types[t];
+            vd.data = data;
+            vd.flags = EC_VOLUME_BORROW;
+            assert_int_equal(ec_volume_create(ctx, &vd, &vol), EC_OK);
+            assert_int_equal(ec_pyramid_build(ctx, vol, leaf, &pyr), EC_OK);
+            assert_int_equal(pyr->mm_type, types[t]);
+            assert_int_equal(ec__pyr_pair_bytes(types[t]), pair[t]);
+            for (l = 0; l < pyr->n_levels; l++) {
+                const int32_t B = leaf << l;   /* cells a block spans */
+                int32_t bi, bj, bk;
+                for (bk = 0; bk < pyr->nb[l][2]; bk++)
+                    for (bj = 0; bj < pyr->nb[l][1]; bj++)
+                        for (bi = 0; bi < pyr->nb[l][0]; bi++) {
+                            const int32_t b0[3] = {bi, bj, bk};
+                            int32_t lo3[3], hi3[3], a, x, y, z;
+                            float lo = INFINITY, hi = -INFINITY, plo, phi;
+                            for (a = 0; a < 3; a++) {
+                                lo3[a] = b0[a] * B;
+                                hi3[a] = lo3[a] + B;
+                                if (hi3[a] > n[a] - 1) hi3[a] = n[a] - 1;
+                            }
+                            for (z = lo3[2]; z <= hi3[2]; z++)
+                                for (y = lo3[1]; y <= hi3[1]; y++)
+                                    for (x = lo3[0]; x <= hi3[0]; x++) {
+                                        float v = fv[(size_t)x + (size_t)n[0] *
+                                                     ((size_t)y + (size_t)n[1] * z)];
+                                        lo = v < lo ? v : lo;
+                                        hi = v > hi ? v : hi;
+                                    }
+                            ec__pyr_range(pyr, pyr->off[l] + (size_t)bi +
+                                          (size_t)pyr->nb[l][0] *
+                                          ((size_t)bj + (size_t)pyr->nb[l][1] * bk),
+                                          &plo, &phi);
+                            if (memcmp(&plo, &lo, 4) || memcmp(&phi, &hi, 4))
+                                fail_msg("type %d leaf %d level %d block "
+                                         "(%d,%d,%d): [%g, %g], voxels [%g, %g]",
+                                         (int)types[t], (int)leaf, (int)l,
+                                         (int)bi, (int)bj, (int)bk,
+                                         (double)plo, (double)phi,
+                                         (double)lo, (double)hi);
+                        }
+            }
+            assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
+            assert_int_equal(ec_volume_destroy(vol), EC_OK);
+            free(data);
+            free(fv);
+        }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_pyramid_ranges, setup_ctx,
+                                        teardown_ctx),
         cmocka_unit_test(test_bronchus),
         cmocka_unit_test(test_chest),
     };
