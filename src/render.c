@@ -98,13 +98,9 @@ static void free_buffers(ec_render *r)
     const ec_ctx *c = r->ctx;
     int k;
     for (k = 0; k < 4; k++) ec__free(c, r->own[k]);
-    ec__free(c, r->dv);
-    ec__free(c, r->db);
-    ec__free(c, r->sb);
-    ec__free(c, r->sbdir);
+    ec__free(c, r->scratch);
     ec__free(c, r->sbtile);
     ec__free(c, r->sbdirty);
-    ec__free(c, r->kfirst);
     ec__free(c, r->tf_raw);
     ec__free(c, r->tf_table);
     ec__free(c, r->tf_tmp);
@@ -122,7 +118,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     ec_render *r;
     size_t npix, n;
     ec_status st;
-    int need_prog, need_paper, need_aux, need_cells, need_dist;
+    int need_prog, need_paper, need_aux, need_cells, need_dist, need_ideal;
+    size_t planes;
     const uint32_t all_methods = EC_METHODS_ALL;
     budget b;
     ec_ctx tc;             /* ctx whose allocations count against b */
@@ -182,6 +179,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
     need_paper = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE_PAPER)) != 0;
     need_aux = need_prog || need_paper;
     need_dist = (d.methods & EC_METHOD_BIT(EC_DISTANCE)) != 0;
+    need_ideal = (d.methods & EC_METHOD_BIT(EC_IDEAL)) != 0;
     /* progressive and distance: cell transparency bits */
     need_cells = (d.methods & EC_METHOD_BIT(EC_PROGRESSIVE)) || need_dist;
     /* every buffer counts against the budget; each one is checked before
@@ -194,16 +192,24 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         r->s = (float *)ec__calloc(&tc, npix, 4);
     if ((d.outputs & EC_OUT_ALPHA) && !b.over)
         r->a = (float *)ec__calloc(&tc, npix, 4);
-    if (need_paper && !b.over) r->dv = (float *)ec__calloc(&tc, npix, 4);
-    if (need_aux && !b.over) r->db = (float *)ec__calloc(&tc, npix, 4);
-    if (need_prog && !b.over) r->sb = (float *)ec__calloc(&tc, npix, 4);
-    if (need_prog && !b.over) r->sbdir = (float *)ec__calloc(&tc, npix, 16);
+    /* one frame runs one method: their per-pixel buffers share one
+     * block of the largest need (floats a pixel) */
+    planes = need_prog ? 5 : need_paper ? 2 : need_ideal ? 1 : 0;
+    if (planes && !b.over)
+        r->scratch = (float *)ec__calloc(&tc, npix, planes * sizeof(float));
+    if (r->scratch) {
+        if (need_prog) {
+            r->sb = r->scratch;
+            r->sbdir = r->scratch + npix;
+        }
+        if (need_aux) r->db = r->scratch;
+        if (need_paper) r->dv = r->scratch + npix;
+        if (need_ideal) r->kfirst = (int32_t *)(void *)r->scratch;
+    }
     if (need_prog && !b.over)
         r->sbtile = (float *)ec__calloc(&tc, ec__startbuf_tiles(r->w, r->h), 4);
     if (need_prog && !b.over)
         r->sbdirty = (uint8_t *)ec__calloc(&tc, ec__startbuf_tiles(r->w, r->h), 1);
-    if ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !b.over)
-        r->kfirst = (int32_t *)ec__calloc(&tc, npix, 4);
     if (!b.over)
         r->ws = (ec__wstats *)ec__calloc(&tc, (size_t)r->n_threads,
                                          sizeof(ec__wstats));
@@ -214,9 +220,8 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         ((d.outputs & EC_OUT_DEPTH) && !r->z) ||
         ((d.outputs & EC_OUT_SKIP) && !r->s) ||
         ((d.outputs & EC_OUT_ALPHA) && !r->a) ||
-        (need_paper && !r->dv) || (need_aux && !r->db) ||
-        (need_prog && (!r->sb || !r->sbdir || !r->sbtile || !r->sbdirty)) ||
-        ((d.methods & EC_METHOD_BIT(EC_IDEAL)) && !r->kfirst) || !r->ws ||
+        (planes && !r->scratch) ||
+        (need_prog && (!r->sbtile || !r->sbdirty)) || !r->ws ||
         !r->rowdirs)
         goto oom;
     if (ec__class_alloc(&tc, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)

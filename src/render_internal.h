@@ -33,9 +33,19 @@ struct ec_render {
     float *rgba, *z, *s, *a;   /* the outputs written: own or the caller's */
     float *own[4];         /* the renderer's own rgba, z, s, a buffers */
     size_t rs[4];          /* row strides of rgba, z, s, a in floats */
+    float *scratch;        /* the per-pixel buffers of the methods in the
+                              mask, in one block that the methods share
+                              (a frame runs one method), sized for the
+                              largest: progressive's start buffer sb and
+                              its slab inputs sbdir (5 floats a pixel),
+                              with db on sb (its corridor lengths are
+                              used only in frames where sb is not);
+                              progressive_paper's db and dv (2); ideal's
+                              kfirst (1). Each pointer below is into it */
     float *dv, *db;
     float *sb, *sbdir, *sbtile; /* progressive: the start buffer, its
-                              per-pixel slab inputs and its tile bounds */
+                              per-pixel slab inputs and its tile bounds
+                              (sbtile its own block) */
     uint8_t *sbdirty;
     int32_t *kfirst;
     ec__class cls;

@@ -123,9 +123,8 @@ static void render_usage(const counter *c, const ec_render *r, size_t base,
     memset(u, 0, sizeof *u);
     for (k = 0; k < 4; k++) u->s[S_IMAGE] += held(c, r->own[k]);
     u->s[S_IMAGE] += held(c, r->rowdirs) + held(c, r->ws);
-    u->s[S_SCRATCH] += held(c, r->dv) + held(c, r->db) + held(c, r->sb) +
-                       held(c, r->sbdir) + held(c, r->sbtile) +
-                       held(c, r->sbdirty) + held(c, r->kfirst);
+    u->s[S_SCRATCH] += held(c, r->scratch) + held(c, r->sbtile) +
+                       held(c, r->sbdirty);
     u->s[S_TFTAB] += held(c, r->tf_raw) + held(c, r->tf_table) +
                      held(c, r->tf_tmp) + held(c, r->tf_alpha2);
     class_bytes(c, &r->cls, &u->s[S_CLASS]);
