@@ -518,7 +518,9 @@ EC_API ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
 EC_API ec_status ec_render_destroy(ec_render *r);
 
 /* Sets the transfer function (copied: tf may be destroyed afterwards).
- * Allocates the table copy; the block and cell classification is redone
+ * Allocates the renderer's own TF tables (the table, its copy corrected
+ * for the step, its opacity pairs: 40 bytes an entry) and, at the first
+ * call, its classification arrays; the block and cell classification is redone
  * lazily at the next frame, in time linear in the number of blocks plus
  * the voxels of blocks that straddle the TF's zero set, and the distance
  * map (if allocated) at the next EC_DISTANCE frame, in time linear in the
@@ -526,6 +528,37 @@ EC_API ec_status ec_render_destroy(ec_render *r);
  * if it changes which corrected entries are zero; nothing else does
  * (ec_frame_stats.classify_ms > 0 on the frames that classified). */
 EC_API ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf);
+
+/* ------------------------------------------------- shared classification */
+
+typedef struct ec_class ec_class;
+
+/* A classification for renderers to share: the TF's table corrected for
+ * one step and the block flags and cell bits of pyr under it, the memory
+ * each renderer would otherwise hold itself after ec_render_set_tf (about
+ * 1/8 byte a voxel with cell bits, docs/FOOTPRINT.md). step is
+ * ec_settings.step's (mm; 0: half the volume's smallest spacing); methods
+ * the ec_render_desc.methods mask of the renderers that will use it (0:
+ * EC_METHODS_DEFAULT), cell bits being made when it holds EC_PROGRESSIVE
+ * or EC_DISTANCE. The TF is copied (tf may be destroyed afterwards); pyr
+ * must outlive it. Allocates it and classifies on the calling thread,
+ * within the ctx's max_render_bytes (EC_EOVERFLOW). Immutable afterwards:
+ * any number of renderers on any threads may use it at once. */
+EC_API ec_status ec_class_create(ec_ctx *ctx, const ec_pyramid *pyr,
+                                 const ec_tf *tf, float step,
+                                 uint32_t methods, ec_class **out);
+/* EC_EBADSTATE (nothing destroyed) while a renderer uses it. */
+EC_API ec_status ec_class_destroy(ec_class *c);
+
+/* Makes r use c (which must outlive that use) as its TF and
+ * classification from the next frame on, in place of its own: the TF
+ * tables and classification that ec_render_set_tf allocated are freed,
+ * so renderers of one pyramid, TF and step hold them once. A frame whose
+ * step is not c's fails with EC_EINVAL; a later ec_render_set_tf goes
+ * back to tables of r's own and lets c go. EC_EINVAL for a c of another
+ * pyramid, or without the cell bits r's methods need; EC_EBADSTATE while
+ * a call runs on r. Allocates nothing. */
+EC_API ec_status ec_render_set_class(ec_render *r, const ec_class *c);
 
 /* Renders one frame. settings may be NULL (defaults), fn may be NULL,
  * stats may be NULL. Allocates nothing. Returns EC_ECANCELLED if fn asked

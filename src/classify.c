@@ -454,3 +454,120 @@ void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
     nh_build(c);
     if (c->blk_b) boundary_bits(pyr, c);
 }
+
+/* ------------------------------------------- classification objects */
+
+ec_status ec__tfc_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
+                        int32_t n_workers, ec_class **out)
+{
+    ec_class *c;
+    *out = NULL;
+    c = (ec_class *)ec__calloc(ctx, 1, sizeof *c);
+    if (!c) return EC_ENOMEM;
+    c->ctx = ctx;
+    c->pyr = pyr;
+    if (ec__class_alloc(ctx, pyr, cells, n_workers, &c->c) != EC_OK) {
+        ec__free(ctx, c);
+        return EC_ENOMEM;
+    }
+    *out = c;
+    return EC_OK;
+}
+
+ec_status ec__tfc_tables_alloc(const ec_ctx *ctx, int32_t m, int own,
+                               ec__tfc_tables *t)
+{
+    const size_t n = 4 * (size_t)m;
+    ec_memset(t, 0, sizeof *t);
+    if (own) t->raw = (float *)ec__calloc(ctx, n, sizeof(float));
+    t->table = (float *)ec__calloc(ctx, n, sizeof(float));
+    t->alpha2 = (float *)ec__calloc(ctx, 2 * (size_t)m, sizeof(float));
+    t->nzc = (int32_t *)ec__calloc(ctx, (size_t)m + 2, sizeof(int32_t));
+    t->zrun = (int32_t *)ec__calloc(ctx, (size_t)m, sizeof(int32_t));
+    if ((own && !t->raw) || !t->table || !t->alpha2 || !t->nzc || !t->zrun) {
+        ec__tfc_tables_free(ctx, t);
+        return EC_ENOMEM;
+    }
+    t->bytes = ((own ? n : 0) + n + 2 * (size_t)m) * sizeof(float) +
+               (2 * (size_t)m + 2) * sizeof(int32_t);
+    return EC_OK;
+}
+
+void ec__tfc_tables_free(const ec_ctx *ctx, ec__tfc_tables *t)
+{
+    ec__free(ctx, t->raw);
+    ec__free(ctx, t->table);
+    ec__free(ctx, t->alpha2);
+    ec__free(ctx, t->nzc);
+    ec__free(ctx, t->zrun);
+    ec_memset(t, 0, sizeof *t);
+}
+
+void ec__tfc_set_tables(ec_class *c, ec__tfc_tables *t, const ec_tf *tf)
+{
+    const ec_ctx *ctx = c->ctx;
+    ec__free(ctx, c->raw);
+    ec__free(ctx, c->table);
+    ec__free(ctx, c->alpha2);
+    ec__free(ctx, c->c.nzc);
+    ec__free(ctx, c->c.zrun);
+    c->tab_bytes = t->bytes;
+    c->raw = t->raw;
+    c->table = t->table;
+    c->alpha2 = t->alpha2;
+    c->c.nzc = t->nzc;
+    c->c.zrun = t->zrun;
+    if (c->raw) ec_memcpy(c->raw, tf->rgba, 4 * (size_t)tf->m * sizeof(float));
+    c->m = tf->m;
+    c->lo = tf->lo;
+    c->hi = tf->hi;
+    c->lref = tf->l_ref;
+    c->dt = 0.0;
+    c->valid = 0;
+    ec_memset(t, 0, sizeof *t);
+}
+
+void ec__tfc_free(ec_class *c)
+{
+    const ec_ctx *ctx;
+    if (!c) return;
+    ctx = c->ctx;
+    ec__free(ctx, c->raw);
+    ec__free(ctx, c->table);
+    ec__free(ctx, c->alpha2);
+    ec__class_free(ctx, &c->c);   /* nzc and zrun with it */
+    ec__free(ctx, c);
+}
+
+void ec__tfc_map(const ec_class *c, ec__tfmap *map, double *scale_d)
+{
+    map->table = c->table;
+    map->alpha2 = c->alpha2;
+    map->m = c->m;
+    map->lo = c->lo;
+    map->scale = (float)((double)(c->m - 1) / ((double)c->hi - (double)c->lo));
+    map->xmax = (float)(c->m - 1);
+    *scale_d = (double)(c->m - 1) / ((double)c->hi - (double)c->lo);
+}
+
+int ec__tfc_prepare(ec_class *c, const float *raw, double dt, double lref,
+                    ec__pool *pool)
+{
+    ec__tfmap map;
+    double scale_d;
+    int32_t i;
+    int same = c->valid;
+    if (c->dt == dt && c->valid) return 0;
+    /* corrected in place: the zero runs of the last classification say
+     * which entries were zero then */
+    ec__tf_correct(raw, c->m, dt, lref, c->table);
+    for (i = 0; i < c->m && same; i++)
+        same = (c->table[4 * (size_t)i + 3] == 0.0f) == (c->c.zrun[i] != 0);
+    c->dt = dt;
+    ec__tf_alpha_pairs(c->table, c->m, c->alpha2);
+    if (same) return 0;
+    ec__tfc_map(c, &map, &scale_d);
+    ec__classify(c->pyr, &map, &c->c, pool);
+    c->valid = 1;
+    return 1;
+}

@@ -73,13 +73,71 @@ static inline int ec__cellbit(const ec__class *cl, const uint64_t *bits,
     return ec__bit(bits + b * (size_t)cl->wpb, bit);
 }
 
+struct ec__pool;
+
+/* A classification with its TF tables (struct ec_class of the public
+ * header): the opacity-corrected table of one TF at one step and the
+ * block and cell flags of the pyramid under it. A renderer owns one (made
+ * by ec_render_set_tf, corrected and reclassified at the frames' steps)
+ * or uses a shared one (ec_class_create: made for one step, immutable,
+ * read by any number of renderers at once). */
+struct ec_class {
+    const ec_ctx *ctx;     /* its memory came from this ctx's allocator */
+    const ec_pyramid *pyr;
+    float *raw;            /* a renderer's own: the uncorrected table (m*4);
+                              NULL in a shared one */
+    float *table;          /* corrected for dt (m*4) */
+    float *alpha2;         /* its opacity pairs (2m) */
+    int32_t m;
+    float lo, hi, lref;
+    double dt;             /* step the table is corrected for; 0: none */
+    float dt_f;            /* shared: that step as a frame's dt */
+    int32_t valid;         /* c holds the classification of table */
+    int32_t shared;        /* 1: made by ec_class_create */
+    int32_t users;         /* shared: renderers using it (atomic) */
+    size_t bits_bytes;     /* held by the struct and the classification's
+                              arrays (per pyramid: kept across TFs) */
+    size_t tab_bytes;      /* held by the tables (per TF) */
+    ec__class c;
+};
+
+/* New tables for ec__tfc_set_tables: raw (own only), table, alpha2 and
+ * the classification's prefix counts and zero runs, all m-sized. */
+typedef struct ec__tfc_tables {
+    float *raw, *table, *alpha2;
+    int32_t *nzc, *zrun;
+    size_t bytes;
+} ec__tfc_tables;
+
+/* classify.c. The struct and its classification arrays (cells as in
+ * ec__class_alloc), no tables yet. */
+ec_status ec__tfc_alloc(const ec_ctx *ctx, const ec_pyramid *pyr, int cells,
+                        int32_t n_workers, ec_class **out);
+/* Tables for m entries (raw too if own); EC_ENOMEM leaves *t empty. */
+ec_status ec__tfc_tables_alloc(const ec_ctx *ctx, int32_t m, int own,
+                               ec__tfc_tables *t);
+void ec__tfc_tables_free(const ec_ctx *ctx, ec__tfc_tables *t);
+/* Installs t for tf in c (freeing c's previous tables; raw gets tf's
+ * table), to be corrected and classified at the next ec__tfc_prepare. */
+void ec__tfc_set_tables(ec_class *c, ec__tfc_tables *t, const ec_tf *tf);
+/* Frees c (NULL: nothing). */
+void ec__tfc_free(ec_class *c);
+/* Corrects c's table for dt and lref from raw (c->raw, or the TF's own
+ * table for a shared one), and reclassifies when the set of zero-opacity
+ * entries changed (or c was never classified). Returns 1 if it
+ * classified. Allocates nothing. */
+int ec__tfc_prepare(ec_class *c, const float *raw, double dt, double lref,
+                    struct ec__pool *pool);
+/* The lookup of c's corrected table (table, alpha2, m, lo, scale, xmax)
+ * and its scale in double. */
+void ec__tfc_map(const ec_class *c, ec__tfmap *map, double *scale_d);
+
 /* classify.c. cells: 0 no cell bits, 1 the cell transparency bits
  * (cell_t). */
 ec_status ec__class_alloc(const ec_ctx *ctx, const ec_pyramid *pyr,
                           int cells, int32_t n_workers, ec__class *c);
 void ec__class_free(const ec_ctx *ctx, ec__class *c);
 /* Classifies blocks (and cells when allocated) for a corrected table. */
-struct ec__pool;
 void ec__classify(const ec_pyramid *pyr, const ec__tfmap *tf, ec__class *c,
                   struct ec__pool *pool);
 

@@ -13,42 +13,23 @@
 
 /* ---------------------------------------------------------- TF state */
 
-/* Corrects the table for dt; reclassifies when the set of zero-opacity
- * entries changed (or was never classified), which also invalidates the
- * distance map, and records the time in r->classify_ms (0 otherwise). */
+/* The renderer's own classification corrected for dt, and reclassified
+ * when the set of zero-opacity entries changed (or was never classified),
+ * which also invalidates the distance map; r->classify_ms records the
+ * time (0 otherwise). A shared classification is made for its step
+ * (ec__validate_settings checked it) and is only read. */
 static void prepare_tf(ec_render *r, double dt, double lref)
 {
-    int32_t i;
-    int same = r->class_valid;
+    const ec_class *c = ec__render_class(r);
     r->classify_ms = 0.0;
-    if (r->tf_dt == dt && r->class_valid) return;
-    ec__tf_correct(r->tf_raw, r->tf_m, dt, lref, r->tf_tmp);
-    for (i = 0; i < r->tf_m && same; i++)
-        same = (r->tf_tmp[4 * i + 3] == 0.0f) ==
-               (r->tf_table[4 * i + 3] == 0.0f);
-    {
-        float *x = r->tf_table;
-        r->tf_table = r->tf_tmp;
-        r->tf_tmp = x;
-    }
-    r->tf_dt = dt;
-    ec__tf_alpha_pairs(r->tf_table, r->tf_m, r->tf_alpha2);
-    r->fr.tf.table = r->tf_table;
-    r->fr.tf.alpha2 = r->tf_alpha2;
-    r->fr.tf.m = r->tf_m;
-    r->fr.tf.lo = r->tf_lo;
-    r->fr.tf.scale = (float)((double)(r->tf_m - 1) /
-                             ((double)r->tf_hi - (double)r->tf_lo));
-    r->fr.tf.xmax = (float)(r->tf_m - 1);
-    r->fr.tf_scale_d = (double)(r->tf_m - 1) /
-                       ((double)r->tf_hi - (double)r->tf_lo);
-    if (!same) {
+    if (r->tfc) {
         double t0 = ec__now_ms();
-        ec__classify(r->pyr, &r->fr.tf, &r->cls, r->pool);
-        r->class_valid = 1;
-        r->dist_valid = 0;
-        r->classify_ms = ec__positive_ms(ec__now_ms() - t0);
+        if (ec__tfc_prepare(r->tfc, r->tfc->raw, dt, lref, r->pool)) {
+            r->dist_valid = 0;
+            r->classify_ms = ec__positive_ms(ec__now_ms() - t0);
+        }
     }
+    ec__tfc_map(c, &r->fr.tf, &r->fr.tf_scale_d);
 }
 
 static int finite_f(float x) { return x == x && x - x == 0.0f; }
@@ -155,6 +136,12 @@ ec_status ec__validate_settings(ec_render *r, const ec_settings *st,
         return R_FAIL(r, EC_EINVAL, "settings: max_level %d < -1",
                       (int)st->max_level);
     ray_lengths(r->vol, cam, st, &s_min, &dt_f, &tfar, &tlen);
+    if (r->shared && dt_f != r->shared->dt_f)
+        return R_FAIL(r, EC_EINVAL,
+                      "settings: step %g mm differs from the %g mm the "
+                      "renderer's shared classification was made for "
+                      "(ec_class_create)", (double)dt_f,
+                      (double)r->shared->dt_f);
     dt = dt_f;
     if (tlen / dt + 8.0 > 16777216.0 - 8.0)
         return R_FAIL(r, EC_EINVAL,
@@ -260,7 +247,7 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     int a;
     fr->vol = v;
     fr->pyr = r->pyr;
-    fr->cls = &r->cls;
+    fr->cls = &ec__render_class(r)->c;
     fr->leaf = r->pyr->leaf;
     for (a = 0; a < 3; a++) {
         fr->n[a] = v->n[a];
@@ -357,7 +344,8 @@ ec_status ec__setup_frame(ec_render *r, const ec_camera *cam,
     derive_step_and_limits(r, st, &dt, &tfar);
     derive_shading(fr, st);
     bind_frame_data(r, st);
-    lref = r->tf_lref > 0.0f ? (double)r->tf_lref : (double)fr->s_min;
+    lref = ec__render_class(r)->lref > 0.0f
+           ? (double)ec__render_class(r)->lref : (double)fr->s_min;
     prepare_tf(r, dt, lref);
     derive_corridor_slack(r);
     derive_dda_caps(r, tfar);

@@ -332,7 +332,7 @@ static void before_levels(ec_render *r, const ec_settings *st,
     if (st->method == EC_DISTANCE && !r->dist_valid) {
         /* lazily, at the first distance frame after a reclassification */
         double t0 = ec__now_ms();
-        ec__dist_build(r->pyr, &r->cls, &r->dist, r->pool);
+        ec__dist_build(r->pyr, &ec__render_class(r)->c, &r->dist, r->pool);
         r->dist_valid = 1;
         fs->distance_ms = ec__positive_ms(ec__now_ms() - t0);
     }
@@ -472,7 +472,8 @@ ec_status ec__run_locked(ec_render *r, const ec_camera *cam,
     uint32_t fpu;
     double sb_ms;
     if (!cam) return R_FAIL(r, EC_EINVAL, "run: camera is NULL");
-    if (!r->tf_raw) return R_FAIL(r, EC_ENOTF, "run: no transfer function set");
+    if (!ec__render_class(r))
+        return R_FAIL(r, EC_ENOTF, "run: no transfer function set");
     if (stats && stats->struct_size < sizeof(size_t))
         return R_FAIL(r, EC_EINVAL, "run: stats->struct_size not set");
     s = ec__copy_settings(r, settings, &st);

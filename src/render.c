@@ -21,8 +21,11 @@ static ec_status busy_fail(const ec_render *r, const char *what)
         "destroy: renderer in use (a render is running on it: from another "
         "thread, or this is its own level callback)",
         "set_output: renderer in use (a render is running on it: from "
+        "another thread, or this is its own level callback)",
+        "set_class: renderer in use (a render is running on it: from "
         "another thread, or this is its own level callback)"};
-    int i = what[0] == 'r' ? 0 : what[0] == 's' ? 1 : what[0] == 'd' ? 2 : 3;
+    int i = what[0] == 'r' ? 0 : what[0] == 'd' ? 2 : what[0] == 'o' ? 3
+            : what[4] == 'c' ? 4 : 1;
     if (r->ctx->error_fn)
         r->ctx->error_fn(r->ctx->error_user, EC_EBADSTATE, msg[i]);
     return EC_EBADSTATE;
@@ -101,13 +104,13 @@ static void free_buffers(ec_render *r)
     ec__free(c, r->scratch);
     ec__free(c, r->sbtile);
     ec__free(c, r->sbdirty);
-    ec__free(c, r->tf_raw);
-    ec__free(c, r->tf_table);
-    ec__free(c, r->tf_tmp);
-    ec__free(c, r->tf_alpha2);
     ec__free(c, r->ws);
     ec__free(c, r->rowdirs);
-    ec__class_free(c, &r->cls);
+    ec__tfc_free(r->tfc);
+    r->tfc = NULL;
+    if (r->shared)
+        ec__count_add(&((ec_class *)(void *)r->shared)->users, -1);
+    r->shared = NULL;
     ec__dist_free(c, &r->dist);
 }
 
@@ -224,8 +227,7 @@ ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
         (need_prog && (!r->sbtile || !r->sbdirty)) || !r->ws ||
         !r->rowdirs)
         goto oom;
-    if (ec__class_alloc(&tc, pyr, need_cells, r->n_threads, &r->cls) != EC_OK)
-        goto oom;
+    r->cells = need_cells;
     if (need_dist &&
         ec__dist_alloc(&tc, pyr, r->n_threads, &r->dist) != EC_OK)
         goto oom;
@@ -341,59 +343,62 @@ const float *ec_render_output(const ec_render *r, uint32_t which)
     }
 }
 
+/* The budget allocator for what the renderer adds to its r->bytes: the
+ * ctx's max_render_bytes less what it holds already. */
+static void budget_for(const ec_ctx *ctx, size_t held, budget *b, ec_ctx *tc)
+{
+    b->real = ctx->alloc;
+    b->limit = 0;
+    if (ctx->max_render_bytes)
+        /* 1: nothing fits (0 would mean no limit) */
+        b->limit = (uint64_t)held < ctx->max_render_bytes
+                   ? ctx->max_render_bytes - (uint64_t)held : 1;
+    b->used = 0;
+    b->over = 0;
+    *tc = *ctx;
+    tc->alloc.alloc = budget_alloc;
+    tc->alloc.free = budget_free;
+    tc->alloc.user = b;
+    tc->error_fn = NULL;
+}
+
 static ec_status set_tf_locked(ec_render *r, const ec_tf *tf)
 {
-    float *raw, *tab, *tmp, *a2;
-    int32_t *nzc, *zrun;
-    size_t n, need;
+    ec__tfc_tables t;
+    ec_class *fresh = NULL;
+    budget b;
+    ec_ctx tc;
     if (!tf) return R_FAIL(r, EC_EINVAL, "set_tf: tf is NULL");
-    n = 4 * (size_t)tf->m;
-    /* 3 tables of n floats, the prefix counts, the zero runs, the pairs */
-    need = (3 * n + 2 * (size_t)tf->m) * sizeof(float) +
-           (2 * (size_t)tf->m + 2) * sizeof(int32_t);
-    if (r->ctx->max_render_bytes &&
-        (uint64_t)r->bytes + (uint64_t)need > r->ctx->max_render_bytes)
-        return R_FAIL(r, EC_EOVERFLOW,
-                      "set_tf: %zu bytes of tables would take the renderer "
-                      "past the ctx's max_render_bytes %llu",
-                      need, (unsigned long long)r->ctx->max_render_bytes);
-    raw = (float *)ec__calloc(r->ctx, n, sizeof(float));
-    tab = (float *)ec__calloc(r->ctx, n, sizeof(float));
-    tmp = (float *)ec__calloc(r->ctx, n, sizeof(float));
-    nzc = (int32_t *)ec__calloc(r->ctx, (size_t)tf->m + 2, sizeof(int32_t));
-    zrun = (int32_t *)ec__calloc(r->ctx, (size_t)tf->m, sizeof(int32_t));
-    a2 = (float *)ec__calloc(r->ctx, 2 * (size_t)tf->m, sizeof(float));
-    if (!raw || !tab || !tmp || !nzc || !zrun || !a2) {
-        ec__free(r->ctx, a2);
-        ec__free(r->ctx, zrun);
-        ec__free(r->ctx, raw);
-        ec__free(r->ctx, tab);
-        ec__free(r->ctx, tmp);
-        ec__free(r->ctx, nzc);
-        return R_FAIL(r, EC_ENOMEM, "set_tf: out of memory");
+    /* the classification arrays are kept across TFs; the tables are new
+     * (the previous ones are freed once these are in) */
+    budget_for(r->ctx, r->bytes + (r->tfc ? r->tfc->bits_bytes : 0), &b, &tc);
+    if (!r->tfc) {
+        if (ec__tfc_alloc(&tc, r->pyr, r->cells, r->n_threads, &fresh) !=
+            EC_OK)
+            goto fail;
+        fresh->bits_bytes = (size_t)b.used;
     }
-    ec_memcpy(raw, tf->rgba, n * sizeof(float));
-    ec__free(r->ctx, r->tf_raw);
-    ec__free(r->ctx, r->tf_table);
-    ec__free(r->ctx, r->tf_tmp);
-    ec__free(r->ctx, r->tf_alpha2);
-    ec__free(r->ctx, r->cls.nzc);
-    ec__free(r->ctx, r->cls.zrun);
-    r->cls.zrun = zrun;
-    r->tf_raw = raw;
-    r->tf_table = tab;
-    r->tf_tmp = tmp;
-    r->tf_alpha2 = a2;
-    r->cls.nzc = nzc;
-    r->tf_m = tf->m;
-    r->tf_lo = tf->lo;
-    r->tf_hi = tf->hi;
-    r->tf_lref = tf->l_ref;
-    r->tf_dt = 0.0;
-    r->class_valid = 0;
+    if (ec__tfc_tables_alloc(&tc, tf->m, 1, &t) != EC_OK) {
+        ec__tfc_free(fresh);
+        goto fail;
+    }
+    if (fresh) {
+        fresh->ctx = r->ctx;   /* freed through the ctx, as every buffer */
+        r->tfc = fresh;
+    }
+    ec__tfc_set_tables(r->tfc, &t, tf);
+    if (r->shared)
+        ec__count_add(&((ec_class *)(void *)r->shared)->users, -1);
+    r->shared = NULL;
     r->dist_valid = 0;
-    r->tf_bytes = need;
     return EC_OK;
+fail:
+    if (b.over)
+        return R_FAIL(r, EC_EOVERFLOW,
+                      "set_tf: its tables and classification would take the "
+                      "renderer past the ctx's max_render_bytes %llu",
+                      (unsigned long long)r->ctx->max_render_bytes);
+    return R_FAIL(r, EC_ENOMEM, "set_tf: out of memory");
 }
 
 ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
@@ -402,6 +407,122 @@ ec_status ec_render_set_tf(ec_render *r, const ec_tf *tf)
     if (!r) return EC_EINVAL;
     if (!ec__flag_try(&r->busy)) return busy_fail(r, "set_tf");
     s = set_tf_locked(r, tf);
+    ec__flag_clear(&r->busy);
+    return s;
+}
+
+/* ------------------------------------------------ shared classification */
+
+ec_status ec_class_create(ec_ctx *ctx, const ec_pyramid *pyr, const ec_tf *tf,
+                          float step, uint32_t methods, ec_class **out)
+{
+    const ec_volume *v;
+    ec_class *c = NULL;
+    ec__tfc_tables t;
+    ec__pool *pool = NULL;
+    budget b;
+    ec_ctx tc;
+    float s_min, dt_f;
+    double lref;
+    uint32_t fpu;
+    int cells;
+    if (out) *out = NULL;
+    if (!ctx) return EC_EINVAL;
+    if (!pyr || !tf || !out)
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "class: NULL argument");
+    if (!(step == step && step - step == 0.0f))
+        return EC_CTX_FAIL(ctx, EC_ENONFINITE, "class: step not finite");
+    if (step < 0.0f)
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "class: step %g < 0", (double)step);
+    if (methods & ~(uint32_t)EC_METHODS_ALL)
+        return EC_CTX_FAIL(ctx, EC_EINVAL, "class: unknown method bits 0x%x",
+                           (unsigned)methods);
+    if (methods == 0) methods = EC_METHODS_DEFAULT;
+    cells = (methods & (EC_METHOD_BIT(EC_PROGRESSIVE) |
+                        EC_METHOD_BIT(EC_DISTANCE))) != 0;
+    /* the step and reference length as a frame derives them */
+    v = pyr->vol;
+    s_min = v->s[0];
+    if (v->s[1] < s_min) s_min = v->s[1];
+    if (v->s[2] < s_min) s_min = v->s[2];
+    dt_f = step > 0.0f ? step : 0.5f * s_min;
+    lref = tf->l_ref > 0.0f ? (double)tf->l_ref : (double)s_min;
+    budget_for(ctx, 0, &b, &tc);
+    if (ec__tfc_alloc(&tc, pyr, cells, 1, &c) != EC_OK) goto fail;
+    c->bits_bytes = (size_t)b.used;
+    if (ec__tfc_tables_alloc(&tc, tf->m, 0, &t) != EC_OK) goto fail;
+    c->ctx = ctx;
+    ec__tfc_set_tables(c, &t, tf);
+    if (ec__pool_create(ctx, 1, &pool) != EC_OK) goto fail;
+    /* in a frame's FPU mode, as a renderer's own classification */
+    fpu = ec__fpu_enter();
+    ec__tfc_prepare(c, tf->rgba, (double)dt_f, lref, pool);
+    ec__fpu_leave(fpu);
+    ec__pool_destroy(pool);
+    c->dt_f = dt_f;
+    c->shared = 1;
+    /* immutable from here: the per-worker scratch of classifying goes */
+    ec__free(ctx, c->c.scratch_id);
+    ec__free(ctx, c->c.scratch_line);
+    c->c.scratch_id = NULL;
+    c->c.scratch_line = NULL;
+    ec__count_add(&((ec_pyramid *)(void *)pyr)->users, 1);
+    *out = c;
+    return EC_OK;
+fail:
+    if (c) c->ctx = ctx;
+    ec__tfc_free(c);
+    if (b.over)
+        return EC_CTX_FAIL(ctx, EC_EOVERFLOW,
+                           "class: more than the ctx's max_render_bytes %llu",
+                           (unsigned long long)b.limit);
+    return EC_CTX_FAIL(ctx, EC_ENOMEM, "class: out of memory");
+}
+
+ec_status ec_class_destroy(ec_class *c)
+{
+    int32_t n;
+    const ec_pyramid *pyr;
+    if (!c) return EC_OK;
+    n = ec__count_get(&c->users);
+    if (n != 0)
+        return EC_CTX_FAIL((ec_ctx *)(void *)c->ctx, EC_EBADSTATE,
+                           "class_destroy: %d renderer%s still use%s it",
+                           (int)n, n == 1 ? "" : "s", n == 1 ? "s" : "");
+    pyr = c->pyr;
+    ec__tfc_free(c);
+    ec__count_add(&((ec_pyramid *)(void *)pyr)->users, -1);
+    return EC_OK;
+}
+
+static ec_status set_class_locked(ec_render *r, const ec_class *c)
+{
+    if (!c) return R_FAIL(r, EC_EINVAL, "set_class: class is NULL");
+    if (c->pyr != r->pyr)
+        return R_FAIL(r, EC_EINVAL,
+                      "set_class: the classification is of another pyramid");
+    if (r->cells && !c->c.cell_t)
+        return R_FAIL(r, EC_EINVAL,
+                      "set_class: the renderer's methods need cell bits "
+                      "(progressive, distance): create the classification "
+                      "with those methods");
+    if (c == r->shared) return EC_OK;
+    ec__count_add(&((ec_class *)(void *)c)->users, 1);
+    if (r->shared)
+        ec__count_add(&((ec_class *)(void *)r->shared)->users, -1);
+    r->shared = c;
+    ec__tfc_free(r->tfc);
+    r->tfc = NULL;
+    r->dist_valid = 0;
+    return EC_OK;
+}
+
+ec_status ec_render_set_class(ec_render *r, const ec_class *c)
+{
+    ec_status s;
+    if (!r) return EC_EINVAL;
+    if (!ec__flag_try(&r->busy)) return busy_fail(r, "set_class");
+    s = set_class_locked(r, c);
     ec__flag_clear(&r->busy);
     return s;
 }

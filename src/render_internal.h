@@ -48,25 +48,22 @@ struct ec_render {
                               (sbtile its own block) */
     uint8_t *sbdirty;
     int32_t *kfirst;
-    ec__class cls;
+    int32_t cells;         /* 1: the mask needs cell bits (progressive,
+                              distance) */
+    ec_class *tfc;         /* its own TF tables and classification (from
+                              ec_render_set_tf), or NULL */
+    const ec_class *shared; /* a shared one (ec_render_set_class), or NULL;
+                              at most one of tfc and shared is set */
     ec__dist dist;         /* distance map, allocated for EC_DISTANCE */
     int dist_valid;        /* the map matches the current classification */
     double classify_ms;    /* classification time of the current frame */
-    /* TF */
-    float *tf_raw, *tf_table, *tf_tmp;
-    float *tf_alpha2;      /* opacity pairs of the corrected table */
-    int32_t tf_m;
-    float tf_lo, tf_hi, tf_lref;
-    double tf_dt;          /* step the table is corrected for; 0 none */
-    int class_valid;
     ec__pool *pool;
     ec__wstats *ws;
     float *rowdirs;        /* per worker: 7 planes of a row's rays
                               (ec__row_dirs) */
     ec__frame fr;
     int32_t busy;          /* in use: a call is running on it (atomic) */
-    size_t bytes;          /* held, without the TF tables */
-    size_t tf_bytes;       /* held by the TF tables */
+    size_t bytes;          /* held, without its own classification */
     char msg[EC_MSG_SIZE];
 };
 
@@ -94,6 +91,13 @@ ec_status ec__setup_frame(ec_render *r, const ec_camera *cam,
 /* The corridor cap of neighbours o pixels apart (docs/ALGORITHM.md,
  * Lemma 2). */
 double ec__corridor_cap(const ec__frame *fr, double o);
+
+/* The classification a frame uses: the shared one or the renderer's own
+ * (NULL before any TF). */
+static inline const ec_class *ec__render_class(const ec_render *r)
+{
+    return r->shared ? r->shared : r->tfc;
+}
 
 /* levels.c */
 /* ec_render_run with the renderer taken: the frame set up, then its

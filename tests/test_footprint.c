@@ -102,15 +102,20 @@ typedef struct usage {
     size_t total;
 } usage;
 
-static void class_bytes(const counter *c, const ec__class *cl, size_t *out)
+/* A classification object's blocks: its TF tables into tab, the struct
+ * and the classification arrays into cls. */
+static void class_bytes(const counter *c, const ec_class *o, size_t *tab,
+                        size_t *cls)
 {
+    const ec__class *cl = &o->c;
     int a;
-    *out += held(c, cl->blk_t) + held(c, cl->blk_n) + held(c, cl->blk_nh) +
-            held(c, cl->blk_b) + held(c, cl->cell_t) + held(c, cl->nzc) +
-            held(c, cl->zrun) + held(c, cl->scratch_id) +
-            held(c, cl->scratch_line);
+    *tab += held(c, o->raw) + held(c, o->table) + held(c, o->alpha2) +
+            held(c, cl->nzc) + held(c, cl->zrun);
+    *cls += held(c, o) + held(c, cl->blk_t) + held(c, cl->blk_n) +
+            held(c, cl->blk_nh) + held(c, cl->blk_b) + held(c, cl->cell_t) +
+            held(c, cl->scratch_id) + held(c, cl->scratch_line);
     for (a = 0; a < 3; a++)
-        *out += held(c, cl->cdiv[a]) + held(c, cl->cmod[a]);
+        *cls += held(c, cl->cdiv[a]) + held(c, cl->cmod[a]);
 }
 
 /* What renderer r holds, by structure; total is every byte the counter
@@ -125,9 +130,7 @@ static void render_usage(const counter *c, const ec_render *r, size_t base,
     u->s[S_IMAGE] += held(c, r->rowdirs) + held(c, r->ws);
     u->s[S_SCRATCH] += held(c, r->scratch) + held(c, r->sbtile) +
                        held(c, r->sbdirty);
-    u->s[S_TFTAB] += held(c, r->tf_raw) + held(c, r->tf_table) +
-                     held(c, r->tf_tmp) + held(c, r->tf_alpha2);
-    class_bytes(c, &r->cls, &u->s[S_CLASS]);
+    if (r->tfc) class_bytes(c, r->tfc, &u->s[S_TFTAB], &u->s[S_CLASS]);
     u->s[S_DIST] += held(c, r->dist.d) + held(c, r->dist.scratch);
     u->total = c->live - base;
     for (k = 0; k < S_OTHER; k++) known += u->s[k];
@@ -359,6 +362,72 @@ static void measure(const scene *s)
                   "(12 %% + 48 B/px)\n", "all, default renderer",
                   mb(total), 100.0 * (double)total / (double)vbytes,
                   mb(vbytes * 12 / 100 + 48 * npix));
+    if (s->iov.type == EC_I16 || s->iov.type == EC_U16)
+        assert_true(total <= vbytes * 12 / 100 + 48 * npix);
+
+    /* a second renderer on the same pyramid, TF and step: both use one
+     * shared classification; the second costs its own buffers */
+    {
+        ec_class *cl = NULL;
+        ec_render *r2 = NULL, *r3 = NULL;
+        ec_settings st;
+        size_t cl_b, r2_b, u1, u2;
+        usage v;
+        const float *img1, *img2;
+        base = c->live;
+        assert_int_equal(ec_class_create(ctx, pyr, tf, 0.0f, 0, &cl), EC_OK);
+        cl_b = c->live - base;
+        {
+            size_t tab = 0, cls = 0;
+            class_bytes(c, cl, &tab, &cls);
+            assert_int_equal(tab + cls, cl_b);
+            print_message("  %-22s %8.3f MB (%5.2f %%)  tf tables %.3f  "
+                          "class %.3f\n", "shared classification",
+                          mb(cl_b), 100.0 * (double)cl_b / (double)vbytes,
+                          mb(tab), mb(cls));
+        }
+        base = c->live;
+        assert_int_equal(ec_render_create(ctx, pyr, &rd, &r2), EC_OK);
+        assert_int_equal(ec_render_set_class(r2, cl), EC_OK);
+        ec_settings_init(&st);
+        assert_int_equal(ec_render_run(r2, &s->cam, &st, NULL, NULL, NULL),
+                         EC_OK);
+        render_usage(c, r2, base, &v);
+        r2_b = v.total;
+        print_usage("renderer on it", &v, vbytes);
+        base = c->live;
+        assert_int_equal(ec_render_create(ctx, pyr, &rd, &r3), EC_OK);
+        assert_int_equal(ec_render_set_class(r3, cl), EC_OK);
+        assert_int_equal(ec_render_run(r3, &s->cam, &st, NULL, NULL, NULL),
+                         EC_OK);
+        render_usage(c, r3, base, &v);
+        print_usage("second renderer on it", &v, vbytes);
+        print_message("  %-22s %8.3f MB, allowed %.3f MB (48 B/px + 64 KiB)"
+                      "\n", "second renderer", mb(v.total),
+                      mb(48 * npix + 65536));
+        assert_true(v.total <= 48 * npix + 65536);
+        /* the shared classification alone with one renderer meets the
+         * first target too */
+        total = pyr_b + tf_b + cl_b + r2_b;
+        print_message("  %-22s %8.3f MB (%5.2f %% of voxels)\n",
+                      "all, shared + 1", mb(total),
+                      100.0 * (double)total / (double)vbytes);
+        if (s->iov.type == EC_I16 || s->iov.type == EC_U16)
+            assert_true(total <= vbytes * 12 / 100 + 48 * npix);
+        /* the same image as the renderer with its own classification */
+        img1 = ec_render_output(r1, EC_OUT_RGBA);
+        img2 = ec_render_output(r3, EC_OUT_RGBA);
+        u1 = (size_t)W * H * 16;
+        assert_memory_equal(img1, img2, u1);
+        u2 = (size_t)W * H * 4;
+        assert_memory_equal(ec_render_output(r1, EC_OUT_DEPTH),
+                            ec_render_output(r3, EC_OUT_DEPTH), u2);
+        /* in use: not destroyed */
+        assert_int_equal(ec_class_destroy(cl), EC_EBADSTATE);
+        assert_int_equal(ec_render_destroy(r2), EC_OK);
+        assert_int_equal(ec_render_destroy(r3), EC_OK);
+        assert_int_equal(ec_class_destroy(cl), EC_OK);
+    }
     assert_int_equal(ec_render_destroy(r1), EC_OK);
     ec_tf_destroy(tf);
     assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
