@@ -1083,7 +1083,8 @@ static void ta_free(void *user, void *p)
 
 static const char *const step_names[] = {"ctx_create", "volume_create", "pyramid_build",
                                          "tf_create", "render_create", "set_tf",
-                                         "render_run"};
+                                         "render_run", "class_create", "set_class",
+                                         "render_run_shared"};
 
 /* Runs the whole set-up with the Nth allocation failing; returns the
  * failing step (-1: all succeeded). */
@@ -1095,6 +1096,7 @@ static int run_sequence(talloc *t, long fail_at, long *calls_used)
     ec_pyramid *pyr = NULL;
     ec_tf *tf = NULL;
     ec_render *r = NULL;
+    ec_class *cl = NULL;
     ec_volume_desc vd;
     ec_render_desc rd;
     ec_camera cam;
@@ -1133,12 +1135,16 @@ static int run_sequence(talloc *t, long fail_at, long *calls_used)
     if ((rc = ec_render_create(ctx, pyr, &rd, &r)) != EC_OK) { step = 4; goto out; }
     if ((rc = ec_render_set_tf(r, tf)) != EC_OK) { step = 5; goto out; }
     if ((rc = ec_render_run(r, &cam, &st, NULL, NULL, NULL)) != EC_OK) { step = 6; goto out; }
+    if ((rc = ec_class_create(ctx, pyr, tf, 0.0f, rd.methods, &cl)) != EC_OK) { step = 7; goto out; }
+    if ((rc = ec_render_set_class(r, cl)) != EC_OK) { step = 8; goto out; }
+    if ((rc = ec_render_run(r, &cam, &st, NULL, NULL, NULL)) != EC_OK) { step = 9; goto out; }
 out:
     if (step >= 0 && rc != EC_ENOMEM)
         fail_msg("allocation %ld failing: %s returned %d (%s), want EC_ENOMEM", fail_at,
                  step_names[step], (int)rc, ec_status_str(rc));
     *calls_used = t->calls;
     ec_render_destroy(r);
+    ec_class_destroy(cl);
     ec_tf_destroy(tf);
     ec_pyramid_destroy(pyr);
     ec_volume_destroy(vol);
@@ -1155,7 +1161,7 @@ static void test_alloc_failures(void **state)
 {
     talloc *t = malloc(sizeof *t);
     long n, used = 0, total;
-    int step, seen[7] = {0};
+    int step, seen[10] = {0};
     (void)state;
     assert_non_null(t);
     run_sequence(t, 0, &total);
@@ -1174,6 +1180,9 @@ static void test_alloc_failures(void **state)
     /* every step but the frame allocates */
     assert_true(seen[0] && seen[1] && seen[2] && seen[3] && seen[4] && seen[5]);
     assert_false(seen[6]);
+    /* the shared classification allocates at its creation only */
+    assert_true(seen[7]);
+    assert_false(seen[8] || seen[9]);
     free(t);
 }
 
@@ -1282,6 +1291,110 @@ static void test_allocator_pair(void **state)
     assert_int_equal(t.live, 0);
 }
 
+/* The shared classification (ec_class): argument errors; a renderer
+ * using one gives its own classification's images bit for bit in every
+ * method, at the default step and at another; frames at a step the class
+ * was not made for fail (run and check alike); it does not classify; the
+ * life cycle (in use: not destroyed; the pyramid outlives it). */
+static void test_class_api(void **state)
+{
+    fx *f = *state;
+    objs o;
+    ec_class *c = NULL, *c2 = NULL, *cb = NULL, *cx = NULL;
+    ec_pyramid *pyr2 = NULL;
+    ec_camera cam;
+    ec_settings st;
+    ec_frame_stats fs;
+    float own_rgba[5 * 3 * 4], own_z[5 * 3];
+    int32_t m, k;
+    static const float steps[2] = {0.0f, 0.3f};
+    make_objs(f, &o, EC_OUT_RGBA | EC_OUT_DEPTH, EC_METHODS_ALL);
+    good_cam(&cam);
+    assert_int_equal(ec_class_create(NULL, o.pyr, o.tf, 0.0f, 0, &c), EC_EINVAL);
+    assert_int_equal(ec_class_create(f->ctx, NULL, o.tf, 0.0f, 0, &c), EC_EINVAL);
+    assert_int_equal(ec_class_create(f->ctx, o.pyr, NULL, 0.0f, 0, &c), EC_EINVAL);
+    assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, 0.0f, 0, NULL), EC_EINVAL);
+    assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, NAN, 0, &c), EC_ENONFINITE);
+    assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, -1.0f, 0, &c), EC_EINVAL);
+    assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, 0.0f, 1u << EC_N_METHODS, &c),
+                     EC_EINVAL);
+    assert_null(c);
+    assert_int_equal(ec_class_destroy(NULL), EC_OK);
+    assert_int_equal(ec_render_set_class(NULL, NULL), EC_EINVAL);
+    assert_int_equal(ec_render_set_class(o.r, NULL), EC_EINVAL);
+    /* no cell bits for a renderer whose methods need them */
+    assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, 0.0f,
+                                     EC_METHOD_BIT(EC_BLOCK), &cb), EC_OK);
+    assert_int_equal(ec_render_set_class(o.r, cb), EC_EINVAL);
+    assert_non_null(strstr(ec_render_last_error(o.r), "cell bits"));
+    /* another pyramid's */
+    assert_int_equal(ec_pyramid_build(f->ctx, o.vol, 2, &pyr2), EC_OK);
+    assert_int_equal(ec_class_create(f->ctx, pyr2, o.tf, 0.0f, 0, &cx), EC_OK);
+    assert_int_equal(ec_render_set_class(o.r, cx), EC_EINVAL);
+    assert_int_equal(ec_pyramid_destroy(pyr2), EC_EBADSTATE);
+    assert_int_equal(ec_class_destroy(cx), EC_OK);
+    assert_int_equal(ec_pyramid_destroy(pyr2), EC_OK);
+    for (k = 0; k < 2; k++) {
+        assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, steps[k], EC_METHODS_ALL, &c),
+                         EC_OK);
+        for (m = 0; m < EC_N_METHODS; m++) {
+            ec_settings_init(&st);
+            st.method = m;
+            st.step = steps[k];
+            assert_int_equal(ec_render_set_tf(o.r, o.tf), EC_OK);
+            assert_int_equal(ec_render_run(o.r, &cam, &st, NULL, NULL, NULL), EC_OK);
+            memcpy(own_rgba, ec_render_output(o.r, EC_OUT_RGBA), sizeof own_rgba);
+            memcpy(own_z, ec_render_output(o.r, EC_OUT_DEPTH), sizeof own_z);
+            assert_int_equal(ec_render_set_class(o.r, c), EC_OK);
+            memset(&fs, 0, sizeof fs);
+            fs.struct_size = sizeof fs;
+            assert_int_equal(ec_render_run(o.r, &cam, &st, NULL, NULL, &fs), EC_OK);
+            assert_true(fs.classify_ms == 0.0);
+            assert_memory_equal(own_rgba, ec_render_output(o.r, EC_OUT_RGBA), sizeof own_rgba);
+            assert_memory_equal(own_z, ec_render_output(o.r, EC_OUT_DEPTH), sizeof own_z);
+            /* another step than the class's */
+            st.step = steps[k] == 0.0f ? 0.25f : 0.0f;
+            assert_int_equal(ec_render_run(o.r, &cam, &st, NULL, NULL, NULL), EC_EINVAL);
+            assert_non_null(strstr(ec_render_last_error(o.r), "ec_class_create"));
+            assert_int_equal(ec_render_check(o.r, &cam, &st), EC_EINVAL);
+        }
+        /* in use: kept; the pyramid outlives it */
+        assert_int_equal(ec_class_destroy(c), EC_EBADSTATE);
+        assert_int_equal(ec_pyramid_destroy(o.pyr), EC_EBADSTATE);
+        /* a second class replaces the first (which is then free to go) */
+        assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, steps[k], 0, &c2), EC_OK);
+        assert_int_equal(ec_render_set_class(o.r, c2), EC_OK);
+        assert_int_equal(ec_class_destroy(c), EC_OK);
+        /* back to the renderer's own: the class is let go, frames
+         * classify again */
+        assert_int_equal(ec_render_set_tf(o.r, o.tf), EC_OK);
+        assert_int_equal(ec_class_destroy(c2), EC_OK);
+        memset(&fs, 0, sizeof fs);
+        fs.struct_size = sizeof fs;
+        assert_int_equal(ec_render_run(o.r, &cam, NULL, NULL, NULL, &fs), EC_OK);
+        assert_true(fs.classify_ms > 0.0);
+        c = c2 = NULL;
+    }
+    /* a renderer that never had a TF renders with a class alone */
+    {
+        ec_render *r2 = NULL;
+        ec_render_desc rd;
+        ec_render_desc_init(&rd);
+        rd.width = 5;
+        rd.height = 3;
+        rd.methods = EC_METHOD_BIT(EC_BLOCK);
+        assert_int_equal(ec_render_create(f->ctx, o.pyr, &rd, &r2), EC_OK);
+        ec_settings_init(&st);
+        st.method = EC_BLOCK;
+        assert_int_equal(ec_render_run(r2, &cam, &st, NULL, NULL, NULL), EC_ENOTF);
+        assert_int_equal(ec_render_set_class(r2, cb), EC_OK);
+        assert_int_equal(ec_render_run(r2, &cam, &st, NULL, NULL, NULL), EC_OK);
+        assert_int_equal(ec_render_destroy(r2), EC_OK);
+    }
+    assert_int_equal(ec_class_destroy(cb), EC_OK);
+    free_objs(&o);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1303,6 +1416,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_render_method_mask, setup, teardown),
         cmocka_unit_test_setup_teardown(test_onetime_stats, setup, teardown),
         cmocka_unit_test_setup_teardown(test_struct_size, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_class_api, setup, teardown),
         cmocka_unit_test(test_alloc_failures),
         cmocka_unit_test(test_run_allocates_nothing),
         cmocka_unit_test(test_allocator_pair),

@@ -567,18 +567,23 @@ static void *job_main(void *arg)
     return NULL;
 }
 
-/* Two renderers on one pyramid and TF, run at once from two threads. */
-static void test_concurrent_renderers(void **state)
+/* Two renderers on one pyramid and TF, run at once from two threads;
+ * with shared set, both use one shared classification (ec_class). */
+static void concurrent_renderers(fixture *fx, int shared)
 {
-    fixture *fx = *state;
     job *jobs = calloc(2, sizeof(job));
     pthread_t th[2];
     img *ref = malloc(sizeof *ref);
+    ec_class *cl = NULL;
     int i, k;
     assert_non_null(jobs);
     assert_non_null(ref);
+    if (shared)
+        assert_int_equal(ec_class_create(fx->ctx, fx->pyr, fx->tf, 0.0f,
+                                         EC_METHODS_ALL, &cl), EC_OK);
     for (i = 0; i < 2; i++) {
         jobs[i].r = mk_render(fx, i + 1);
+        if (shared) assert_int_equal(ec_render_set_class(jobs[i].r, cl), EC_OK);
         cam_inside(&jobs[i].cam[0]);
         cam_outside(&jobs[i].cam[1]);
         cam_inside(&jobs[i].cam[2]);
@@ -604,8 +609,15 @@ static void test_concurrent_renderers(void **state)
         }
     }
     for (i = 0; i < 2; i++) ec_render_destroy(jobs[i].r);
+    assert_int_equal(ec_class_destroy(cl), EC_OK);
     free(jobs);
     free(ref);
+}
+
+static void test_concurrent_renderers(void **state)
+{
+    concurrent_renderers(*state, 0);
+    concurrent_renderers(*state, 1);
 }
 #endif
 
