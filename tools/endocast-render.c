@@ -961,6 +961,7 @@ static int write_stats(FILE *fp, const char *name, const options *o,
 typedef struct app {
     options o;
     ec_ctx *ctx;
+    ec_io_volume iov;     /* the voxels read, which vol borrows */
     ec_volume *vol;
     ec_pyramid *pyr;
     ec_render *r;
@@ -981,6 +982,7 @@ static void app_free(app *a)
     ec_render_destroy(a->r);
     ec_pyramid_destroy(a->pyr);
     ec_volume_destroy(a->vol);
+    ec_io_volume_free(&a->iov);   /* after the volume that borrows it */
     ec_ctx_destroy(a->ctx);
     if (a->cams) ec_io_free(&a->o.rd, a->cams);
     if (a->fcams) ec_io_free(&a->o.rd, a->fcams);
@@ -1017,7 +1019,7 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
 {
     const options *o = &a->o;
     char msg[MSG_SIZE] = "";
-    ec_io_volume iov;
+    ec_io_volume *iov = &a->iov;
     ec_volume_desc vd;
     float *nodes = NULL;
     int32_t n_nodes = 0;
@@ -1039,24 +1041,25 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
         return EXIT_RUNTIME;
     }
 
-    memset(&iov, 0, sizeof iov);
+    memset(iov, 0, sizeof *iov);
     if (o->volume_is_dir)
-        st = ec_io_read_dicom(o->volume, &o->rd, o->series, &iov, msg,
+        st = ec_io_read_dicom(o->volume, &o->rd, o->series, iov, msg,
                               sizeof msg);
     else if (ends_with(o->volume, ".nrrd") || ends_with(o->volume, ".nhdr"))
-        st = ec_io_read_nrrd(o->volume, &o->rd, &iov, msg, sizeof msg);
+        st = ec_io_read_nrrd(o->volume, &o->rd, iov, msg, sizeof msg);
     else
         st = ec_io_read_raw(o->volume, &o->rd, o->dims, o->type, o->spacing,
-                            &iov, msg, sizeof msg);
+                            iov, msg, sizeof msg);
     if (st != EC_OK) {
-        ec_io_volume_free(&iov);
+        ec_io_volume_free(iov);
         return io_fail("reading volume", o->volume, st, msg);
     }
 
-    ec_io_volume_desc(&iov, 0, &vd);
+    /* borrowed: one copy of the voxels, freed after the volume */
+    ec_io_volume_desc(iov, 1, &vd);
     st = ec_volume_create(a->ctx, &vd, &a->vol);
     if (st != EC_OK) {
-        ec_io_volume_free(&iov);
+        ec_io_volume_free(iov);
         return ctx_fail(a, "ec_volume_create", st);
     }
 
@@ -1064,10 +1067,9 @@ static int load_scene(app *a, double *load_ms, double *pyramid_ms)
     if (!o->have_eye && o->path == NULL) {
         int c;
         for (c = 0; c < 3; c++)
-            a->o.eye[c] = iov.origin[c] +
-                          0.5f * (float)(iov.dims[c] - 1) * iov.spacing[c];
+            a->o.eye[c] = iov->origin[c] +
+                          0.5f * (float)(iov->dims[c] - 1) * iov->spacing[c];
     }
-    ec_io_volume_free(&iov);
 
     msg[0] = '\0';
     st = ec_io_read_tf(o->tf, &o->rd, &nodes, &n_nodes, msg, sizeof msg);
