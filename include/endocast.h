@@ -26,16 +26,20 @@
  *   ec_render   one renderer for one pyramid and image size; owns every
  *               per-image buffer and its worker threads, so a frame
  *               allocates nothing.
- * Children must be destroyed before their parents (render before pyramid
- * before volume before ctx). A volume still used by a pyramid, or a
- * pyramid still used by a renderer, is not destroyed: its destroy call
+ *   ec_class    optional: a classification of one pyramid for one TF and
+ *               step that several renderers share (immutable).
+ * Children must be destroyed before their parents (render before class
+ * before pyramid before volume before ctx). A volume still used by a
+ * pyramid, a pyramid still used by a renderer or a class, or a class
+ * still used by a renderer, is not destroyed: its destroy call
  * returns EC_EBADSTATE and leaves it intact. Every *_destroy(NULL) is a
  * no-op returning EC_OK.
  *
  * Thread safety
  *   A ctx is configured from one thread: calls that take a non-const ctx
- *   must not run concurrently on the same ctx. Volumes, pyramids and TFs are
- *   immutable after creation and may be read by many renderers at once.
+ *   must not run concurrently on the same ctx. Volumes, pyramids, TFs and
+ *   classes are immutable after creation and may be read by many
+ *   renderers at once.
  *   Separate renderers may run concurrently on separate threads; one renderer
  *   runs one call at a time. ec_render_run, ec_render_set_tf and
  *   ec_render_destroy made while another of these runs on the same renderer
@@ -139,7 +143,9 @@ typedef struct ec_ctx_desc {
                                   map and TF tables); an ec_render_create
                                   or ec_render_set_tf that would pass it
                                   fails with EC_EOVERFLOW before the
-                                  allocation; 0: no limit */
+                                  allocation, and so does an
+                                  ec_class_create whose classification
+                                  and tables alone would; 0: no limit */
 } ec_ctx_desc;
 
 /* Fills *desc with defaults (libc allocator, no hook, no limits). */
@@ -503,13 +509,18 @@ typedef struct ec_level_info {
 typedef int32_t (*ec_level_fn)(void *user, const ec_level_info *info);
 
 /* Creates a renderer for a pyramid (which must outlive it) and an image
- * size. Allocates every per-image buffer, classification bit array and
- * the distance map (EC_DISTANCE in the mask) here, and starts desc->n_threads - 1 worker threads that live until destroy.
- * With EC_PROGRESSIVE in the mask this includes its start buffer: 20
- * bytes a pixel and 5 bytes per 8x8 pixel tile, plus one bit per leaf
- * block with the cell bits (docs/ALGORITHM.md section 4a). Every renderer
- * also holds, per thread, 28 bytes per image column for the rays of the
- * row it casts. */
+ * size. Allocates every per-image buffer and the distance map (EC_DISTANCE
+ * in the mask: one byte a cell) here, and starts desc->n_threads - 1
+ * worker threads that live until destroy; the TF tables and the
+ * classification come with ec_render_set_tf (or are shared:
+ * ec_render_set_class). Per pixel it holds 16 bytes for RGBA and 4 for
+ * each other output, plus the methods' buffers, which share one block
+ * sized for the largest method in the mask (a frame runs one method):
+ * EC_PROGRESSIVE 20 bytes (its start buffer, docs/ALGORITHM.md section
+ * 4a, and 5 bytes per 8x8 pixel tile besides), EC_PROGRESSIVE_PAPER 8,
+ * EC_IDEAL 4, the others none. Every renderer also holds, per thread, 28
+ * bytes per image column for the rays of the row it casts.
+ * docs/FOOTPRINT.md gives the figures of two scenes. */
 EC_API ec_status ec_render_create(ec_ctx *ctx, const ec_pyramid *pyr,
                                   const ec_render_desc *desc,
                                   ec_render **out);
@@ -519,8 +530,14 @@ EC_API ec_status ec_render_destroy(ec_render *r);
 
 /* Sets the transfer function (copied: tf may be destroyed afterwards).
  * Allocates the renderer's own TF tables (the table, its copy corrected
- * for the step, its opacity pairs: 40 bytes an entry) and, at the first
- * call, its classification arrays; the block and cell classification is redone
+ * for the step, its opacity pairs and two index tables: 48 bytes an
+ * entry) and, at the first call (or the first after ec_render_set_class),
+ * its classification arrays: a byte per block of every pyramid level,
+ * about 8/7 byte per leaf block for the corridor flags, and with
+ * EC_PROGRESSIVE or EC_DISTANCE in the mask a bit per cell and a bit per
+ * leaf block (about 1/8 byte a voxel in all), plus per thread
+ * (leaf_size + 1)^3 ints of scratch. It drops a shared classification
+ * the renderer used. The block and cell classification is redone
  * lazily at the next frame, in time linear in the number of blocks plus
  * the voxels of blocks that straddle the TF's zero set, and the distance
  * map (if allocated) at the next EC_DISTANCE frame, in time linear in the

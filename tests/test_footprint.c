@@ -358,8 +358,8 @@ static void measure(const scene *s)
     render_usage(c, r1, base, &u);
     print_usage("renderer default mask", &u, vbytes);
     total = pyr_b + tf_b + u.total;
-    print_message("  %-22s %8.3f MB (%5.2f %% of voxels), allowed %.3f MB "
-                  "(12 %% + 48 B/px)\n", "all, default renderer",
+    print_message("  %-22s %8.3f MB (%5.2f %% of voxels), 16-bit target "
+                  "%.3f MB (12 %% + 48 B/px)\n", "all, default renderer",
                   mb(total), 100.0 * (double)total / (double)vbytes,
                   mb(vbytes * 12 / 100 + 48 * npix));
     if (s->iov.type == EC_I16 || s->iov.type == EC_U16)
@@ -402,7 +402,7 @@ static void measure(const scene *s)
                          EC_OK);
         render_usage(c, r3, base, &v);
         print_usage("second renderer on it", &v, vbytes);
-        print_message("  %-22s %8.3f MB, allowed %.3f MB (48 B/px + 64 KiB)"
+        print_message("  %-22s %8.3f MB, target %.3f MB (48 B/px + 64 KiB)"
                       "\n", "second renderer", mb(v.total),
                       mb(48 * npix + 65536));
         assert_true(v.total <= 48 * npix + 65536);
@@ -448,6 +448,43 @@ static void test_bronchus(void **state)
         return;
     }
     measure(&s);
+    {
+        /* the same scene in u8: (HU + 1024) / 8, the TF's values alike */
+        scene u = s;
+        const size_t nv = s.iov.bytes / 2;
+        uint8_t *d8 = malloc(nv);
+        float *n8 = malloc((size_t)s.n_nodes * 5 * sizeof(float));
+        size_t i;
+        int32_t k, kept = 0;
+        assert_non_null(d8);
+        assert_non_null(n8);
+        assert_int_equal(s.iov.type, EC_I16);
+        for (i = 0; i < nv; i++) {
+            int16_t q;
+            int32_t v;
+            memcpy(&q, (const char *)s.iov.data + 2 * i, 2);
+            v = ((int32_t)q + 1024) / 8;
+            d8[i] = (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : v);
+        }
+        for (k = 0; k < s.n_nodes; k++) {
+            float v = (s.nodes[5 * k] + 1024.0f) / 8.0f;
+            if (v < 0.0f || v > 255.0f) continue;
+            if (kept > 0 && !(v > n8[5 * (kept - 1)])) continue;
+            memcpy(n8 + 5 * kept, s.nodes + 5 * k, 5 * sizeof(float));
+            n8[5 * kept] = v;
+            kept++;
+        }
+        assert_true(kept >= 2);
+        u.name = "bronchus phantom, u8";
+        u.iov.type = EC_U8;
+        u.iov.data = d8;
+        u.iov.bytes = nv;
+        u.nodes = n8;
+        u.n_nodes = kept;
+        measure(&u);
+        free(d8);
+        free(n8);
+    }
     free_scene(&s);
     remove_bronchus(dir);
 }
