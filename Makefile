@@ -17,6 +17,9 @@
 #                        minutes): bench/results/split.{csv,md}
 #   make count           instructions a ray (callgrind) of the default,
 #                        brute and brute field; fails above COUNT_MAX
+#   make footprint       code size of the objects (size) and the memory the
+#                        library holds for the bronchus phantom and the chest
+#                        CT (tests/test_footprint; docs/FOOTPRINT.md)
 #   make deps            install the Debian packages the build needs (root)
 #   make install         PREFIX=/usr/local DESTDIR=
 # Options: WITH_PNG=0/1 WITH_EXR=0/1 WITH_ZLIB=0/1 WITH_DICOM=0/1
@@ -155,7 +158,7 @@ BENCHES := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/roofline $(O)/bench/ab
 
 .PHONY: all lib tools examples check check-python sanitize check-asan check-ubsan check-tsan \
         gates nothreads nosimd headers fuzz valgrind check-asan-sse41 \
-        demo bench bench-deps split count trade trade-deps deps install install-pc install-static install-shared \
+        demo bench bench-deps split count footprint trade trade-deps deps install install-pc install-static install-shared \
         install-includes install-tools install-cmake install-check uninstall clean features symbols
 
 all: features lib tools examples
@@ -437,6 +440,15 @@ split: $(TOOLS)
 # field gradient (callgrind, bench/count.sh); fails above COUNT_MAX (2600).
 count: $(TOOLS)
 	sh bench/count.sh $(O)
+
+# docs/FOOTPRINT.md's figures: text size of the core, I/O and kernel
+# objects, then the footprint test's table (it asserts the targets).
+footprint: $(TOOLS) $(O)/tests/test_footprint
+	@echo "code (size, text bytes): core, I/O, kernels"
+	@size -t $(filter-out $(O)/obj/src/io/% $(O)/obj/src/simd/%,$(LIB_OBJ)) | tail -1
+	@size -t $(filter $(O)/obj/src/io/%,$(LIB_OBJ)) | tail -1
+	@size $(filter $(O)/obj/src/simd/%,$(LIB_OBJ))
+	EC_TOOLS=$(O) $(O)/tests/test_footprint
 
 bench-deps:
 	@if python3 -c "import matplotlib" >/dev/null 2>&1 || \

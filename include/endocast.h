@@ -535,7 +535,7 @@ EC_API ec_status ec_render_destroy(ec_render *r);
  * its classification arrays: a byte per block of every pyramid level,
  * about 8/7 byte per leaf block for the corridor flags, and with
  * EC_PROGRESSIVE or EC_DISTANCE in the mask a bit per cell and a bit per
- * leaf block (about 1/8 byte a voxel in all), plus per thread
+ * leaf block (about 1/6 byte a voxel in all), plus per thread
  * (leaf_size + 1)^3 ints of scratch. It drops a shared classification
  * the renderer used. The block and cell classification is redone
  * lazily at the next frame, in time linear in the number of blocks plus
@@ -553,7 +553,7 @@ typedef struct ec_class ec_class;
 /* A classification for renderers to share: the TF's table corrected for
  * one step and the block flags and cell bits of pyr under it, the memory
  * each renderer would otherwise hold itself after ec_render_set_tf (about
- * 1/8 byte a voxel with cell bits, docs/FOOTPRINT.md). step is
+ * 1/6 byte a voxel with cell bits, docs/FOOTPRINT.md). step is
  * ec_settings.step's (mm; 0: half the volume's smallest spacing); methods
  * the ec_render_desc.methods mask of the renderers that will use it (0:
  * EC_METHODS_DEFAULT), cell bits being made when it holds EC_PROGRESSIVE
