@@ -572,9 +572,10 @@ EC_API ec_status ec_class_destroy(ec_class *c);
  * tables and classification that ec_render_set_tf allocated are freed,
  * so renderers of one pyramid, TF and step hold them once. A frame whose
  * step is not c's fails with EC_EINVAL; a later ec_render_set_tf goes
- * back to tables of r's own and lets c go. EC_EINVAL for a c of another
- * pyramid, or without the cell bits r's methods need; EC_EBADSTATE while
- * a call runs on r. Allocates nothing. */
+ * back to tables of r's own and lets c go. Frames on c never classify
+ * (ec_frame_stats.classify_ms 0). EC_EINVAL for a c of another pyramid,
+ * or without the cell bits r's methods need; EC_EBADSTATE while a call
+ * runs on r. Allocates nothing. */
 EC_API ec_status ec_render_set_class(ec_render *r, const ec_class *c);
 
 /* Renders one frame. settings may be NULL (defaults), fn may be NULL,
