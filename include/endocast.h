@@ -557,7 +557,8 @@ typedef struct ec_class ec_class;
  * ec_settings.step's (mm; 0: half the volume's smallest spacing); methods
  * the ec_render_desc.methods mask of the renderers that will use it (0:
  * EC_METHODS_DEFAULT), cell bits being made when it holds EC_PROGRESSIVE
- * or EC_DISTANCE. The TF is copied (tf may be destroyed afterwards); pyr
+ * or EC_DISTANCE, and with EC_DISTANCE the distance map too (a byte a
+ * cell), which renderers using c then do not hold. The TF is copied (tf may be destroyed afterwards); pyr
  * must outlive it. Allocates it and classifies on the calling thread,
  * within the ctx's max_render_bytes (EC_EOVERFLOW). Immutable afterwards:
  * any number of renderers on any threads may use it at once. */
@@ -570,12 +571,15 @@ EC_API ec_status ec_class_destroy(ec_class *c);
 /* Makes r use c (which must outlive that use) as its TF and
  * classification from the next frame on, in place of its own: the TF
  * tables and classification that ec_render_set_tf allocated are freed,
- * so renderers of one pyramid, TF and step hold them once. A frame whose
+ * and so is r's distance map (c holds one when r's methods need it), so
+ * renderers of one pyramid, TF and step hold them once
+ * (ec_render_set_tf allocates r's map again). A frame whose
  * step is not c's fails with EC_EINVAL; a later ec_render_set_tf goes
  * back to tables of r's own and lets c go. Frames on c never classify
  * (ec_frame_stats.classify_ms 0). EC_EINVAL for a c of another pyramid,
- * or without the cell bits r's methods need; EC_EBADSTATE while a call
- * runs on r. Allocates nothing. */
+ * or without the cell bits or the distance map r's methods need (c made
+ * for fewer methods); EC_EBADSTATE while a call runs on r. Allocates
+ * nothing. */
 EC_API ec_status ec_render_set_class(ec_render *r, const ec_class *c);
 
 /* Renders one frame. settings may be NULL (defaults), fn may be NULL,

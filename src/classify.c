@@ -536,6 +536,7 @@ void ec__tfc_free(ec_class *c)
     ec__free(ctx, c->table);
     ec__free(ctx, c->alpha2);
     ec__class_free(ctx, &c->c);   /* nzc and zrun with it */
+    ec__free(ctx, c->dmap);
     ec__free(ctx, c);
 }
 

@@ -98,6 +98,9 @@ struct ec_class {
     size_t bits_bytes;     /* held by the struct and the classification's
                               arrays (per pyramid: kept across TFs) */
     size_t tab_bytes;      /* held by the tables (per TF) */
+    uint8_t *dmap;         /* shared, made with EC_DISTANCE: the distance
+                              map of c (ec__dist.d), else NULL */
+    size_t dmap_bytes;
     ec__class c;
 };
 

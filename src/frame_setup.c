@@ -276,7 +276,7 @@ static void bind_frame_data(ec_render *r, const ec_settings *st)
     fr->sbdirty = r->sbdirty;
     fr->sb_valid = 0;
     fr->kfirst = r->kfirst;
-    fr->dist = r->dist.d;
+    fr->dist = r->shared && r->shared->dmap ? r->shared->dmap : r->dist.d;
     fr->leaf_shift = -1;
     for (a = 1; a <= 5; a++)
         if (fr->leaf == (1 << a)) fr->leaf_shift = a;

@@ -329,7 +329,8 @@ static void stats_out(ec_frame_stats *stats, const ec_frame_stats *fs)
 static void before_levels(ec_render *r, const ec_settings *st,
                           ec_frame_stats *fs, double *sb_ms)
 {
-    if (st->method == EC_DISTANCE && !r->dist_valid) {
+    if (st->method == EC_DISTANCE && !(r->shared && r->shared->dmap) &&
+        !r->dist_valid) {
         /* lazily, at the first distance frame after a reclassification */
         double t0 = ec__now_ms();
         ec__dist_build(r->pyr, &ec__render_class(r)->c, &r->dist, r->pool);

@@ -382,6 +382,13 @@ static ec_status set_tf_locked(ec_render *r, const ec_tf *tf)
         ec__tfc_free(fresh);
         goto fail;
     }
+    if ((r->methods & EC_METHOD_BIT(EC_DISTANCE)) && !r->dist.d &&
+        ec__dist_alloc(&tc, r->pyr, r->n_threads, &r->dist) != EC_OK) {
+        /* after a shared map: the renderer's own again */
+        ec__tfc_tables_free(&tc, &t);
+        ec__tfc_free(fresh);
+        goto fail;
+    }
     if (fresh) {
         fresh->ctx = r->ctx;   /* freed through the ctx, as every buffer */
         r->tfc = fresh;
@@ -458,6 +465,20 @@ ec_status ec_class_create(ec_ctx *ctx, const ec_pyramid *pyr, const ec_tf *tf,
     fpu = ec__fpu_enter();
     ec__tfc_prepare(c, tf->rgba, (double)dt_f, lref, pool);
     ec__fpu_leave(fpu);
+    if (methods & EC_METHOD_BIT(EC_DISTANCE)) {
+        /* the map too, so that distance renderers need none of their own */
+        ec__dist d;
+        if (ec__dist_alloc(&tc, pyr, 1, &d) != EC_OK) {
+            ec__pool_destroy(pool);
+            goto fail;
+        }
+        fpu = ec__fpu_enter();
+        ec__dist_build(pyr, &c->c, &d, pool);
+        ec__fpu_leave(fpu);
+        c->dmap = d.d;
+        c->dmap_bytes = d.bytes - (size_t)(d.line * 5 * sizeof(int32_t));
+        ec__free(ctx, d.scratch);
+    }
     ec__pool_destroy(pool);
     c->dt_f = dt_f;
     c->shared = 1;
@@ -506,6 +527,11 @@ static ec_status set_class_locked(ec_render *r, const ec_class *c)
                       "set_class: the renderer's methods need cell bits "
                       "(progressive, distance): create the classification "
                       "with those methods");
+    if ((r->methods & EC_METHOD_BIT(EC_DISTANCE)) && !c->dmap)
+        return R_FAIL(r, EC_EINVAL,
+                      "set_class: the renderer's methods include distance, "
+                      "whose map the classification does not hold: create "
+                      "it with EC_DISTANCE in its methods");
     if (c == r->shared) return EC_OK;
     ec__count_add(&((ec_class *)(void *)c)->users, 1);
     if (r->shared)
@@ -513,6 +539,8 @@ static ec_status set_class_locked(ec_render *r, const ec_class *c)
     r->shared = c;
     ec__tfc_free(r->tfc);
     r->tfc = NULL;
+    /* the shared map replaces the renderer's own */
+    ec__dist_free(r->ctx, &r->dist);
     r->dist_valid = 0;
     return EC_OK;
 }

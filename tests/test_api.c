@@ -1350,6 +1350,9 @@ static void test_class_api(void **state)
             fs.struct_size = sizeof fs;
             assert_int_equal(ec_render_run(o.r, &cam, &st, NULL, NULL, &fs), EC_OK);
             assert_true(fs.classify_ms == 0.0);
+            /* the class's map: the renderer holds none, builds none */
+            assert_true(fs.distance_ms == 0.0);
+            assert_true(fs.distance_bytes == 0);
             assert_memory_equal(own_rgba, ec_render_output(o.r, EC_OUT_RGBA), sizeof own_rgba);
             assert_memory_equal(own_z, ec_render_output(o.r, EC_OUT_DEPTH), sizeof own_z);
             /* another step than the class's */
@@ -1361,8 +1364,15 @@ static void test_class_api(void **state)
         /* in use: kept; the pyramid outlives it */
         assert_int_equal(ec_class_destroy(c), EC_EBADSTATE);
         assert_int_equal(ec_pyramid_destroy(o.pyr), EC_EBADSTATE);
-        /* a second class replaces the first (which is then free to go) */
+        /* a class without the distance map, for a renderer with
+         * distance in its mask: refused */
         assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, steps[k], 0, &c2), EC_OK);
+        assert_int_equal(ec_render_set_class(o.r, c2), EC_EINVAL);
+        assert_non_null(strstr(ec_render_last_error(o.r), "EC_DISTANCE"));
+        assert_int_equal(ec_class_destroy(c2), EC_OK);
+        /* a second class replaces the first (which is then free to go) */
+        assert_int_equal(ec_class_create(f->ctx, o.pyr, o.tf, steps[k], EC_METHODS_ALL, &c2),
+                         EC_OK);
         assert_int_equal(ec_render_set_class(o.r, c2), EC_OK);
         assert_int_equal(ec_class_destroy(c), EC_OK);
         /* back to the renderer's own: the class is let go, frames
@@ -1373,6 +1383,14 @@ static void test_class_api(void **state)
         fs.struct_size = sizeof fs;
         assert_int_equal(ec_render_run(o.r, &cam, NULL, NULL, NULL, &fs), EC_OK);
         assert_true(fs.classify_ms > 0.0);
+        /* with its own map again */
+        assert_true(fs.distance_bytes > 0);
+        ec_settings_init(&st);
+        st.method = EC_DISTANCE;
+        memset(&fs, 0, sizeof fs);
+        fs.struct_size = sizeof fs;
+        assert_int_equal(ec_render_run(o.r, &cam, &st, NULL, NULL, &fs), EC_OK);
+        assert_true(fs.distance_ms > 0.0);
         c = c2 = NULL;
     }
     /* a renderer that never had a TF renders with a class alone */

@@ -428,6 +428,41 @@ static void measure(const scene *s)
         assert_int_equal(ec_render_destroy(r3), EC_OK);
         assert_int_equal(ec_class_destroy(cl), EC_OK);
     }
+
+    /* every method, distance included: the shared classification holds
+     * the distance map, and a renderer on it does not */
+    {
+        ec_class *cl = NULL;
+        ec_render *r2 = NULL;
+        ec_render_desc ra;
+        ec_settings st;
+        usage v;
+        size_t cl_b;
+        base = c->live;
+        assert_int_equal(ec_class_create(ctx, pyr, tf, 0.0f, EC_METHODS_ALL,
+                                         &cl), EC_OK);
+        cl_b = c->live - base;
+        print_message("  %-22s %8.3f MB (%5.2f %%)  distance map %.3f\n",
+                      "shared, all methods", mb(cl_b),
+                      100.0 * (double)cl_b / (double)vbytes,
+                      mb(held(c, cl->dmap)));
+        assert_int_equal(held(c, cl->dmap), cl->dmap_bytes);
+        ec_render_desc_init(&ra);
+        ra.outputs = EC_OUT_RGBA | EC_OUT_DEPTH;
+        ra.methods = EC_METHODS_ALL;
+        base = c->live;
+        assert_int_equal(ec_render_create(ctx, pyr, &ra, &r2), EC_OK);
+        assert_int_equal(ec_render_set_class(r2, cl), EC_OK);
+        ec_settings_init(&st);
+        st.method = EC_DISTANCE;
+        assert_int_equal(ec_render_run(r2, &s->cam, &st, NULL, NULL, NULL),
+                         EC_OK);
+        render_usage(c, r2, base, &v);
+        print_usage("distance renderer on it", &v, vbytes);
+        assert_true(v.total <= 48 * npix + 65536);
+        assert_int_equal(ec_render_destroy(r2), EC_OK);
+        assert_int_equal(ec_class_destroy(cl), EC_OK);
+    }
     assert_int_equal(ec_render_destroy(r1), EC_OK);
     ec_tf_destroy(tf);
     assert_int_equal(ec_pyramid_destroy(pyr), EC_OK);
