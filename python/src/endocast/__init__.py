@@ -10,7 +10,8 @@ points are (x, y, z) in mm. Quick use::
     out.rgba   # (256, 256, 4) float32, premultiplied
 
 The object API (Volume, Pyramid, TransferFunction, Renderer) keeps the
-pyramid and renderer for a fly-through. ``plan_path`` (module
+pyramid and renderer for a fly-through; renderers of one pyramid, TF and
+step can share one Classification (Renderer.set_class). ``plan_path`` (module
 ``endocast.path``, command ``endocast-path``; needs scipy and scikit-image)
 plans a camera path along a lumen. Every library status other than
 EC_OK raises an EndocastError subclass carrying the library's message.
@@ -30,7 +31,8 @@ from ._errors import (BadState, Cancelled, DtypeError, EndocastError,
                       NoTransferFunction, OutOfMemory, Overflow, ThreadError,
                       Unsupported, status_str)
 from ._core import (GRADIENTS, INTERPS, ISAS, METHODS, OUTPUTS, PRECISIONS,
-                    SETTINGS_ALIASES, SETTINGS_FIELDS, Context, FrameStats,
+                    SETTINGS_ALIASES, SETTINGS_FIELDS, Classification,
+                    Context, FrameStats,
                     LevelCallback, LevelInfo, LevelStats, Pyramid, Renderer,
                     TransferFunction, Volume, method_value)
 from ._io import NrrdVolume, io_features, read_nrrd, read_path, read_tf
@@ -63,7 +65,7 @@ def isa_supported(isa: Union[str, int]) -> bool:
 
 
 __all__ = [
-    "BadState", "Cancelled", "Context", "DtypeError", "EndocastError",
+    "BadState", "Cancelled", "Classification", "Context", "DtypeError", "EndocastError",
     "FileError", "FormatError", "FrameStats", "GRADIENTS", "INTERPS", "ISAS",
     "InvalidArgument", "LevelCallback", "LevelInfo", "LevelStats", "METHODS",
     "NoTransferFunction", "NonFinite", "NrrdVolume", "OUTPUTS", "OutOfMemory",

@@ -705,6 +705,56 @@ def _output_bit(v: Union[str, int]) -> int:
     return _from_name("output", v, None, OUTPUTS)
 
 
+class Classification(_Closable):
+    """A classification that renderers of one pyramid, TF and step share
+    (ec_class_create): the TF's table corrected for the step, the block
+    flags and cell bits (and with "distance" among the methods, the
+    distance map), held once instead of by every renderer. Immutable:
+    renderers on any threads may use it at once (Renderer.set_class).
+
+    Args:
+        pyramid: the Pyramid (kept alive by the classification).
+        tf: the TransferFunction (copied; not kept).
+        step: the step the renderers will use (mm; 0: half the smallest
+            spacing, as the run settings' default); a run at another step
+            raises InvalidArgument.
+        methods: the methods of the renderers that will use it, as
+            Renderer's methods (None: the default mask).
+        ctx: the Context (default: the pyramid's).
+    """
+
+    _kind = "classification"
+
+    def __init__(self, pyramid: Pyramid, tf: TransferFunction,
+                 step: float = 0.0,
+                 methods: Union[None, int, Iterable[Union[str, int]]] = None,
+                 ctx: Optional[Context] = None) -> None:
+        self._h = None
+        if not isinstance(pyramid, Pyramid):
+            raise InvalidArgument(lib.EC_EINVAL, "pyramid must be an "
+                                  "endocast.Pyramid", "Classification")
+        if not isinstance(tf, TransferFunction):
+            raise InvalidArgument(lib.EC_EINVAL, "tf must be an "
+                                  "endocast.TransferFunction", "Classification")
+        ph = pyramid._handle()
+        th = tf._handle()
+        ctx = pyramid.ctx if ctx is None else ctx
+        try:
+            m = _mask(methods, method_value, True)
+        except OverflowError as e:
+            raise InvalidArgument(lib.EC_EINVAL, str(e),
+                                  "Classification") from None
+        out = ffi.new("ec_class **")
+        ctx._call("ec_class_create", lib.ec_class_create, ctx._h.ptr, ph.ptr,
+                  th.ptr, float(step), m, out)
+        self._h = _Handle(out[0], lib.ec_class_destroy, (ph, ctx._h), (),
+                          "classification")
+        self.pyramid: Pyramid = pyramid
+        self.tf: TransferFunction = tf
+        self.ctx: Context = ctx
+        self.step: float = float(step)
+
+
 class Renderer(_Closable):
     """A renderer (ec_render) for one pyramid and image size.
 
@@ -760,6 +810,7 @@ class Renderer(_Closable):
         self.outputs: int = int(d.outputs) or lib.EC_OUT_RGBA
         self.threads: int = int(threads)
         self.tf: Optional[TransferFunction] = None
+        self._class_h: Optional[_Handle] = None
 
     @property
     def size(self) -> Tuple[int, int]:
@@ -791,6 +842,39 @@ class Renderer(_Closable):
         if st != lib.EC_OK:
             raise self._fail(h, st, "ec_render_set_tf")
         self.tf = tf
+        self._use_class(h, None)
+
+    def set_class(self, cls: Classification) -> None:
+        """Renders with a shared Classification from the next run on,
+        instead of tables and a classification of its own (which are
+        freed; set_tf goes back to them). The classification is kept alive
+        while the renderer uses it."""
+        h = self._handle()
+        if not isinstance(cls, Classification):
+            raise InvalidArgument(lib.EC_EINVAL, "cls must be an "
+                                  "endocast.Classification", "set_class")
+        ch = cls._handle()
+        st = lib.ec_render_set_class(h.ptr, ch.ptr)
+        if st != lib.EC_OK:
+            raise self._fail(h, st, "ec_render_set_class")
+        self.tf = cls.tf
+        self._use_class(h, ch)
+
+    def _use_class(self, h: _Handle, ch: Optional[_Handle]) -> None:
+        """Makes ch (None: none) the classification handle h depends on:
+        a parent of h, so that it outlives the renderer's C object."""
+        old = self._class_h
+        if old is ch:
+            return
+        if ch is not None:
+            ch._children += 1
+            h._parents = h._parents + (ch,)
+        self._class_h = ch
+        if old is not None:
+            h._parents = tuple(p for p in h._parents if p is not old)
+            old._children -= 1
+            if old._dying:
+                old._release()
 
     @staticmethod
     def _camera(eye: Vec3, dir: Vec3, up: Vec3, fov: float) -> Any:
