@@ -239,6 +239,22 @@ static void test_render_memory_limit(void **state)
         assert_int_equal(ec_render_run(r, &cam, NULL, NULL, NULL, NULL),
                          EC_OK);
         assert_int_equal(ec_render_destroy(r), EC_OK);
+        /* a shared classification within the limit works; one whose
+         * tables would pass it: EC_EOVERFLOW, nothing left allocated */
+        {
+            ec_class *cl = NULL;
+            size_t before = pa.live;
+            pa.peak = pa.live;
+            assert_int_equal(ec_class_create(ctx, pyr, tf, 0.0f, 0, &cl), EC_OK);
+            assert_int_equal(ec_class_destroy(cl), EC_OK);
+            cl = NULL;
+            assert_int_equal(ec_class_create(ctx, pyr, big, 0.0f, 0, &cl),
+                             EC_EOVERFLOW);
+            assert_null(cl);
+            assert_non_null(strstr(ec_ctx_last_error(ctx), "max_render_bytes"));
+            assert_true(pa.peak - before <= limit);
+            assert_int_equal(pa.live, before);
+        }
         ec_tf_destroy(big);
     }
     ec_tf_destroy(tf);
