@@ -1,23 +1,51 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * CPU state for rendering threads: flush-to-zero and denormals-are-zero
- * (compositing near-zero transmittance makes denormals, which are slow on
- * x86), set on entry to a frame and restored on exit; and a monotonic
- * clock for the level statistics.
+ * CPU state for rendering threads: denormals flushed to zero (compositing
+ * near-zero transmittance makes denormals, which are slow on x86 and on
+ * many ARM cores), set on entry to a frame and restored on exit; and a
+ * monotonic clock for the level statistics.
+ *
+ * x86: MXCSR.FTZ (results) and MXCSR.DAZ (inputs). AArch64: FPCR.FZ;
+ * ARMv7 with a VFP unit: FPSCR.FZ. ARM's one FZ bit flushes both the
+ * inputs and the results of float and double instructions, as FTZ + DAZ
+ * do, with one difference at the boundary: ARM decides that a result is
+ * tiny before rounding, x86 after, so a result whose exact value lies in
+ * (FLT_MIN (1 - 2^-25), FLT_MIN) becomes FLT_MIN on x86 and 0 on ARM (and
+ * the same for doubles at DBL_MIN); docs/ARM.md says where the renderer
+ * meets that. Only the flush bit is changed; the rounding mode and the
+ * other bits stay the caller's.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cpu.h"
 #include <time.h>
 #if defined(__SSE__) || defined(__x86_64__)
 #include <xmmintrin.h>
-#define EC_HAVE_MXCSR 1
+#define EC_FPU_MXCSR 1
+#elif defined(__aarch64__) && defined(__GNUC__)
+#define EC_FPU_FPCR 1
+#elif defined(__arm__) && defined(__GNUC__) && defined(__ARM_FP) && \
+    !defined(__SOFTFP__)
+#define EC_FPU_FPSCR 1
 #endif
+
+/* FPCR.FZ and FPSCR.FZ: bit 24 */
+#define EC_ARM_FZ (1u << 24)
 
 uint32_t ec__fpu_enter(void)
 {
-#ifdef EC_HAVE_MXCSR
+#if defined(EC_FPU_MXCSR)
     uint32_t old = _mm_getcsr();
     _mm_setcsr(old | 0x8040u);  /* FTZ (bit 15) | DAZ (bit 6) */
+    return old;
+#elif defined(EC_FPU_FPCR)
+    uint64_t old;
+    __asm__ __volatile__("mrs %0, fpcr" : "=r"(old));
+    __asm__ __volatile__("msr fpcr, %0" : : "r"(old | EC_ARM_FZ) : "memory");
+    return (uint32_t)old;  /* bits 63:32 are reserved (zero) */
+#elif defined(EC_FPU_FPSCR)
+    uint32_t old;
+    __asm__ __volatile__("vmrs %0, fpscr" : "=r"(old));
+    __asm__ __volatile__("vmsr fpscr, %0" : : "r"(old | EC_ARM_FZ) : "memory");
     return old;
 #else
     return 0;
@@ -26,8 +54,13 @@ uint32_t ec__fpu_enter(void)
 
 void ec__fpu_leave(uint32_t saved)
 {
-#ifdef EC_HAVE_MXCSR
+#if defined(EC_FPU_MXCSR)
     _mm_setcsr(saved);
+#elif defined(EC_FPU_FPCR)
+    uint64_t v = saved;
+    __asm__ __volatile__("msr fpcr, %0" : : "r"(v) : "memory");
+#elif defined(EC_FPU_FPSCR)
+    __asm__ __volatile__("vmsr fpscr, %0" : : "r"(saved) : "memory");
 #else
     (void)saved;
 #endif

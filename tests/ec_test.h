@@ -75,4 +75,34 @@ static inline void rcam_dir(const rcam *c, int32_t x, int32_t y, float d[3])
     normalize3(d);
 }
 
+/* The floating-point control register of the calling thread, where the
+ * library sets a flush-to-zero mode for its frames (src/cpu.c): x86
+ * MXCSR, AArch64 FPCR, ARMv7 FPSCR (its control bits only: the condition
+ * and cumulative exception flags change with any comparison). EC_TEST_FPU
+ * is 1 there; elsewhere frames run in the caller's mode and the tests of
+ * that mode skip. */
+#if defined(__x86_64__) || defined(__SSE__)
+#include <xmmintrin.h>
+#define EC_TEST_FPU 1
+static inline uint32_t test_fpu_ctl(void) { return _mm_getcsr(); }
+#elif defined(__aarch64__) && defined(__GNUC__)
+#define EC_TEST_FPU 1
+static inline uint32_t test_fpu_ctl(void)
+{
+    uint64_t v;
+    __asm__ __volatile__("mrs %0, fpcr" : "=r"(v));
+    return (uint32_t)v;
+}
+#elif defined(__arm__) && defined(__GNUC__) && defined(__ARM_FP) && !defined(__SOFTFP__)
+#define EC_TEST_FPU 1
+static inline uint32_t test_fpu_ctl(void)
+{
+    uint32_t v;
+    __asm__ __volatile__("vmrs %0, fpscr" : "=r"(v));
+    return v & 0x0fffff00u;
+}
+#else
+#define EC_TEST_FPU 0
+#endif
+
 #endif

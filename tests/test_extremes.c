@@ -1182,9 +1182,9 @@ static void test_scalar_extremes(void **state)
 }
 
 /* Denormal f32 voxels. Rendering runs with denormals treated as zero on
- * x86 (docs/SPEC-NOTES.md 5), so a TF that is opaque for every positive
- * scalar sees zeros there: a black image. Elsewhere only validity and
- * losslessness are asserted. Also a TF range so narrow that its scale
+ * x86 and ARM (docs/SPEC-NOTES.md 5, docs/ARM.md), so a TF that is opaque
+ * for every positive scalar sees zeros there: a black image. Elsewhere
+ * only validity and losslessness are asserted. Also a TF range so narrow that its scale
  * (m-1)/(hi-lo) overflows float. */
 static void test_denormals(void **state)
 {
@@ -1208,7 +1208,7 @@ static void test_denormals(void **state)
     scene_tf(&s, tf);
     settings_base(&st, 0.0f, 1, 4);
     render_all(&s, &cam, &st, &ref, NULL, "denormal volume");
-#if defined(__x86_64__) || defined(__SSE__)
+#if EC_TEST_FPU
     for (i = 0; i < 49; i++)
         if (ref.rgba[4 * i + 3] != 0.0f || ref.z[i] != INFINITY)
             fail_msg("denormal volume: pixel %d A %g Z %g, want black (DAZ)", i,
@@ -1241,6 +1241,61 @@ static void test_denormals(void **state)
     }
     img_free(&ref);
     scene_close(&s);
+}
+
+/* The f32 sphere of issue 26: voxels 1e-40 (denormal) inside a radius,
+ * 0 outside, under a TF over [0, FLT_MIN] that is opaque for every
+ * positive value. Frames read denormals as zero on x86 (DAZ) and on ARM
+ * (FZ flushes inputs too), so none of the 64 x 64 pixels is lit, with
+ * every method and ISA; the same sphere at 2 FLT_MIN (normal) lights
+ * them, so the scene does show what it would. */
+static void test_denormal_sphere(void **state)
+{
+#if EC_TEST_FPU
+    enum { N = 16, PX = 64 };
+    ec_ctx *ctx = *state;
+    vspec vs = {EC_F32, {N, N, N}, {1, 1, 1}, {0, 0, 0}};
+    float *v = malloc(sizeof(float) * N * N * N);
+    float e[3] = {7.5f, 7.5f, -20.0f}, f[3] = {0.0f, 0.0f, 1.0f};
+    float tab[8] = {1, 1, 1, 0, 1, 1, 1, 1};
+    ec_tf *tf = NULL;
+    ec_camera cam;
+    ec_settings st;
+    img ref;
+    scene s;
+    int i, j, k, pass, lit;
+    assert_non_null(v);
+    for (pass = 0; pass < 2; pass++) {
+        const float in = pass == 0 ? 1e-40f : 2.0f * FLT_MIN;
+        for (k = 0; k < N; k++)
+            for (j = 0; j < N; j++)
+                for (i = 0; i < N; i++) {
+                    float dx = (float)i - 7.5f, dy = (float)j - 7.5f,
+                          dz = (float)k - 7.5f;
+                    v[(k * N + j) * N + i] =
+                        dx * dx + dy * dy + dz * dz <= 36.0f ? in : 0.0f;
+                }
+        scene_open_vals(&s, ctx, &vs, v, 0, 2.0 * FLT_MIN, 0, PX, PX, 1);
+        cam_set(&cam, e, f, 40.0f);
+        assert_int_equal(ec_tf_create(ctx, tab, 2, 0.0f, FLT_MIN, 0.0f, &tf), EC_OK);
+        scene_tf(&s, tf);
+        settings_base(&st, 0.0f, 1, 4);
+        render_all(&s, &cam, &st, &ref, NULL, pass == 0 ? "denormal sphere" : "FLT_MIN sphere");
+        for (lit = 0, i = 0; i < PX * PX; i++)
+            lit += ref.rgba[4 * i + 3] != 0.0f || ref.z[i] != INFINITY;
+        if (pass == 0 && lit != 0)
+            fail_msg("denormal sphere: %d of %d pixels lit, want 0 (denormals read as 0)",
+                     lit, PX * PX);
+        if (pass == 1 && lit < PX * PX / 8)
+            fail_msg("2 FLT_MIN sphere: only %d of %d pixels lit", lit, PX * PX);
+        img_free(&ref);
+        scene_close(&s);
+    }
+    free(v);
+#else
+    (void)state;
+    skip();
+#endif
 }
 
 /* TF all transparent: black, no depth, and the skipping methods evaluate
@@ -1545,10 +1600,10 @@ static void test_step_extremes(void **state)
 }
 
 /* Denormal step and t_max: frames are set up with denormals treated as
- * zero on x86, so they read as 0 (the default step, no limit). */
+ * zero (x86 and ARM), so they read as 0 (the default step, no limit). */
 static void test_denormal_settings(void **state)
 {
-#if defined(__x86_64__) || defined(__SSE__)
+#if EC_TEST_FPU
     ec_ctx *ctx = *state;
     double u[3] = {6.0, 5.0, -10.0};
     float e[3];
@@ -1683,6 +1738,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_step_extremes, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_tmax_large, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_denormal_settings, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_denormal_sphere, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_paper_alpha0, setup_alarm_ctx, teardown_alarm_ctx),
     };
     int32_t isa;

@@ -11,8 +11,7 @@
  * built with -fsanitize=thread (make check-tsan): kept small.
  */
 #include "ec_test.h"
-#if defined(__x86_64__) || defined(__SSE__)
-#include <xmmintrin.h>
+#if EC_TEST_FPU
 #define HAVE_CSR 1
 #endif
 #if EC_THREADS
@@ -171,7 +170,7 @@ static int32_t level_cb(void *user, const ec_level_info *info)
     uint64_t want_rays;
     cs->calls++;
 #ifdef HAVE_CSR
-    cs->csr = _mm_getcsr();
+    cs->csr = test_fpu_ctl();
 #endif
     if (info->struct_size != sizeof(ec_level_info)) cb_fail(cs, "struct_size", (int32_t)info->struct_size, 0);
     if (info->level != l) cb_fail(cs, "level out of order", info->level, l);
@@ -435,8 +434,9 @@ static void test_pool_lifecycle(void **state)
 }
 
 #ifdef HAVE_CSR
-/* The caller's MXCSR is the same after every kind of return, and the level
- * callback runs with the caller's floating-point state. */
+/* The caller's floating-point control register (MXCSR, FPCR or FPSCR) is
+ * the same after every kind of return, and the level callback runs with
+ * the caller's floating-point state. */
 static void test_fp_state_restored(void **state)
 {
     fixture *fx = *state;
@@ -444,24 +444,24 @@ static void test_fp_state_restored(void **state)
     ec_camera cam, bad;
     ec_settings st;
     cbstate cs;
-    uint32_t before = _mm_getcsr();
+    uint32_t before = test_fpu_ctl();
     cam_inside(&cam);
     ec_settings_init(&st);
     assert_int_equal(ec_render_run(r, &cam, &st, NULL, NULL, NULL), EC_OK);
-    assert_int_equal(_mm_getcsr(), before);
+    assert_int_equal(test_fpu_ctl(), before);
     cb_init(&cs, st.ns, 1, NULL);
     assert_int_equal(ec_render_run(r, &cam, &st, level_cb, &cs, NULL), EC_ECANCELLED);
-    assert_int_equal(_mm_getcsr(), before);
+    assert_int_equal(test_fpu_ctl(), before);
     bad = cam;
     bad.fov_deg = 0.0f;
     assert_int_not_equal(ec_render_run(r, &bad, &st, NULL, NULL, NULL), EC_OK);
-    assert_int_equal(_mm_getcsr(), before);
+    assert_int_equal(test_fpu_ctl(), before);
     cb_init(&cs, st.ns, -1, NULL);
     assert_int_equal(ec_render_run(r, &cam, &st, level_cb, &cs, NULL), EC_OK);
-    assert_int_equal(_mm_getcsr(), before);
+    assert_int_equal(test_fpu_ctl(), before);
     assert_int_equal(cs.calls, 3);
     if (cs.csr != before)
-        fail_msg("the level callback ran with MXCSR 0x%x, the caller's is 0x%x",
+        fail_msg("the level callback ran with FP control 0x%x, the caller's is 0x%x",
                  (unsigned)cs.csr, (unsigned)before);
     ec_render_destroy(r);
 }
