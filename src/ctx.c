@@ -242,9 +242,11 @@ ec_status ec_param_bounds(const char *name, double *lo, double *hi)
 
 /* ------------------------------------------------------------ layouts */
 
-/* The public structs' layouts on LP64 targets (x86-64, AArch64), pinned so
- * that a change shows at compile time: fields are only ever appended, and
- * every such change moves these numbers on purpose. */
+/* The public structs' layouts, pinned so that a change shows at compile
+ * time: fields are only ever appended, and every such change moves these
+ * numbers on purpose. LP64 targets (x86-64, AArch64); the 32-bit ones of
+ * ARM EABI (armhf, 64-bit fields aligned to 8) and of i386 (aligned to 4).
+ * Other targets are not pinned. */
 #define EC__PIN(name, cond) typedef char ec__pin_##name[(cond) ? 1 : -1]
 #if UINTPTR_MAX == 0xffffffffffffffffu && SIZE_MAX == 0xffffffffffffffffu
 EC__PIN(ctx_desc, sizeof(ec_ctx_desc) == 72 &&
@@ -262,4 +264,36 @@ EC__PIN(camera, sizeof(ec_camera) == 40);
 EC__PIN(level_stats, sizeof(ec_level_stats) == 40);
 EC__PIN(frame_stats, sizeof(ec_frame_stats) == 728);
 EC__PIN(level_info, sizeof(ec_level_info) == 136);
+#elif UINTPTR_MAX == 0xffffffffu && SIZE_MAX == 0xffffffffu && defined(__arm__)
+EC__PIN(ctx_desc, sizeof(ec_ctx_desc) == 48 &&
+                      offsetof(ec_ctx_desc, max_dim) == 32 &&
+                      offsetof(ec_ctx_desc, max_render_bytes) == 40);
+EC__PIN(volume_desc, sizeof(ec_volume_desc) == 60 &&
+                         offsetof(ec_volume_desc, data) == 44 &&
+                         offsetof(ec_volume_desc, flags) == 56);
+EC__PIN(render_desc, sizeof(ec_render_desc) == 24 &&
+                         offsetof(ec_render_desc, n_threads) == 20);
+EC__PIN(settings, sizeof(ec_settings) == 72 &&
+                      offsetof(ec_settings, max_level) == 64 &&
+                      offsetof(ec_settings, gradient) == 68);
+EC__PIN(camera, sizeof(ec_camera) == 40);
+EC__PIN(level_stats, sizeof(ec_level_stats) == 40);
+EC__PIN(frame_stats, sizeof(ec_frame_stats) == 720);
+EC__PIN(level_info, sizeof(ec_level_info) == 104);
+#elif UINTPTR_MAX == 0xffffffffu && SIZE_MAX == 0xffffffffu && defined(__i386__)
+EC__PIN(ctx_desc, sizeof(ec_ctx_desc) == 44 &&
+                      offsetof(ec_ctx_desc, max_dim) == 32 &&
+                      offsetof(ec_ctx_desc, max_render_bytes) == 36);
+EC__PIN(volume_desc, sizeof(ec_volume_desc) == 60 &&
+                         offsetof(ec_volume_desc, data) == 44 &&
+                         offsetof(ec_volume_desc, flags) == 56);
+EC__PIN(render_desc, sizeof(ec_render_desc) == 24 &&
+                         offsetof(ec_render_desc, n_threads) == 20);
+EC__PIN(settings, sizeof(ec_settings) == 72 &&
+                      offsetof(ec_settings, max_level) == 64 &&
+                      offsetof(ec_settings, gradient) == 68);
+EC__PIN(camera, sizeof(ec_camera) == 40);
+EC__PIN(level_stats, sizeof(ec_level_stats) == 40);
+EC__PIN(frame_stats, sizeof(ec_frame_stats) == 716);
+EC__PIN(level_info, sizeof(ec_level_info) == 96);
 #endif

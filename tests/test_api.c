@@ -388,13 +388,19 @@ static void test_volume_limits(void **state)
     d.nx = d.ny = d.nz = INT32_MAX;
     d.type = EC_U8;
     EXPECT_CTX(&f2, ec_volume_create(c2, &d, &v), EC_EOVERFLOW);
-    /* strides that overflow */
+    /* strides that overflow: a quarter of size_t's range a row, so that
+     * the 4 rows of a slice pass SIZE_MAX (2^62 with a 64-bit size_t,
+     * 2^30 with a 32-bit one) */
     d.nx = 4;
     d.ny = 4;
     d.nz = 4;
     d.flags = EC_VOLUME_BORROW;
-    d.row_stride = (size_t)1 << 62;
+    d.row_stride = (SIZE_MAX >> 2) + 1;
     assert_true(!is_code(ec_volume_create(c2, &d, &v), EC_OK, EC_OK));
+    d.row_stride = 0;
+    d.slice_stride = (SIZE_MAX >> 2) + 1;
+    assert_true(!is_code(ec_volume_create(c2, &d, &v), EC_OK, EC_OK));
+    d.slice_stride = 0;
     ec_ctx_destroy(c2);
 }
 

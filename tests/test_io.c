@@ -835,6 +835,7 @@ static void test_raw(void **state)
 
 /* ----------------------------------------------------------------- PNG */
 
+#if T_PNG
 static unsigned char ref_u8(float v)
 {
     if (!(v > 0.0f))
@@ -843,6 +844,7 @@ static unsigned char ref_u8(float v)
         return 255;
     return (unsigned char)round((double)v * 255.0);
 }
+#endif
 
 static void test_png(void **state)
 {

@@ -667,9 +667,16 @@ static void test_old_structs(void **state)
             ec_settings_init_size((ec_settings *)(void *)buf, sizes[k]);
             check_guard(buf, sizes[k], sizeof buf);
         }
-        memset(buf, 0xab, sizeof buf);
-        ec_settings_init_size((ec_settings *)(void *)buf, 4);
-        check_guard(buf, 0, sizeof buf);
+        /* a size below sizeof(size_t) (struct_size does not fit): no
+         * byte written, with a 32-bit size_t as with a 64-bit one */
+        for (k = 0; k < sizeof(size_t); k++) {
+            memset(buf, 0xab, sizeof buf);
+            ec_ctx_desc_init_size((ec_ctx_desc *)(void *)buf, k);
+            ec_volume_desc_init_size((ec_volume_desc *)(void *)buf, k);
+            ec_render_desc_init_size((ec_render_desc *)(void *)buf, k);
+            ec_settings_init_size((ec_settings *)(void *)buf, k);
+            check_guard(buf, 0, sizeof buf);
+        }
         /* a newer, larger struct: the rest is zeroed */
         memset(buf, 0xab, sizeof buf);
         ec_settings_init_size((ec_settings *)(void *)buf, sizeof(ec_settings) + 16);
