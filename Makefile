@@ -542,3 +542,16 @@ uninstall:
 
 clean:
 	rm -rf $(O) $(O)-asan $(O)-asan-sse41 $(O)-tsan $(O)-nothreads $(O)-nosimd $(O)-fuzz
+
+# The cmocka suite cross-built for ARM and run under qemu-user
+# (tests/cross/check.sh; the toolchain, qemu-user-static and SIMDe from
+# sh tests/cross/deps.sh, as root): aarch64 with the NEON kernels, armhf
+# (32-bit ARMv7) on the scalar path, each in $(O)-ARCH with -Werror.
+.PHONY: check-aarch64 check-armhf check-arm cross-deps
+check-aarch64:
+	sh tests/cross/check.sh aarch64 $(O)
+check-armhf:
+	sh tests/cross/check.sh armhf $(O)
+check-arm: check-aarch64 check-armhf
+cross-deps:
+	sh tests/cross/deps.sh
