@@ -107,15 +107,20 @@ DICOM_CXXFLAGS := -std=c++11 $(if $(GDCM_INC),-isystem $(GDCM_INC))
 IO_LIBS += $(GDCM_LIBS) -lstdc++
 endif
 
-# SIMD kernels (src/simd/): x86 only; SIMD=0 builds the scalar path alone.
+# SIMD kernels (src/simd/): x86 (SSE4.1, AVX2) and AArch64 (NEON, on
+# SIMDe's headers: SIMDE_DIR); SIMD=0 builds the scalar path alone.
 MACHINE := $(shell $(CC) -dumpmachine 2>/dev/null)
 ifneq ($(filter x86_64% i686% i586% i386% amd64%,$(MACHINE)),)
 SIMD ?= 1
+SIMD_ARCH_SRC := src/simd/sse41.c src/simd/avx2.c src/simd/avx2x4.c
+else ifneq ($(filter aarch64% arm64%,$(MACHINE)),)
+SIMD ?= 1
+SIMD_ARCH_SRC := src/simd/neon.c
 else
 SIMD := 0
 endif
 ifeq ($(SIMD),1)
-SIMD_SRC := src/simd/sse41.c src/simd/avx2.c src/simd/avx2x4.c
+SIMD_SRC := $(SIMD_ARCH_SRC)
 else
 BASEFLAGS += -DEC_NO_SIMD
 SIMD_SRC :=
@@ -201,6 +206,11 @@ $(O)/obj/src/ray.o $(O)/pic/src/ray.o: ALL_CFLAGS += -fno-trapping-math
 $(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
 $(O)/obj/src/simd/avx2.o $(O)/pic/src/simd/avx2.o: SIMD_FLAGS := -mavx2
 $(O)/obj/src/simd/avx2x4.o $(O)/pic/src/simd/avx2x4.o: SIMD_FLAGS := -mavx2
+# NEON is part of the AArch64 baseline: no -m flag, only SIMDe's headers
+# (a directory of their own: a cross compiler keeps the host's
+# /usr/include out of its search path).
+SIMDE_DIR ?= /usr/include/simde
+$(O)/obj/src/simd/neon.o $(O)/pic/src/simd/neon.o: SIMD_FLAGS := -isystem $(SIMDE_DIR)
 
 $(O)/obj/src/simd/%.o: src/simd/%.c $(wildcard src/simd/*.h) include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)

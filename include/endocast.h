@@ -302,7 +302,8 @@ enum {
     EC_ISA_AUTO = 0,    /* the best one this CPU supports */
     EC_ISA_SCALAR = 1,  /* portable C, the reference */
     EC_ISA_SSE41 = 2,   /* x86 SSE4.1 */
-    EC_ISA_AVX2 = 3     /* x86 AVX2 */
+    EC_ISA_AVX2 = 3,    /* x86 AVX2 */
+    EC_ISA_NEON = 4     /* AArch64 NEON (every AArch64 CPU has it) */
 };
 
 /* 1 if this build and CPU can run isa (EC_ISA_AUTO and EC_ISA_SCALAR always
@@ -310,8 +311,8 @@ enum {
 EC_API int32_t ec_isa_supported(int32_t isa);
 /* The ISA EC_ISA_AUTO resolves to here. */
 EC_API int32_t ec_isa_best(void);
-/* "auto", "scalar", "sse41", "avx2" or NULL; and the reverse (EC_EINVAL if
- * unknown). */
+/* "auto", "scalar", "sse41", "avx2", "neon" or NULL; and the reverse
+ * (EC_EINVAL if unknown). */
 EC_API const char *ec_isa_name(int32_t isa);
 EC_API ec_status ec_isa_from_name(const char *name, int32_t *isa);
 

@@ -75,13 +75,14 @@ double ec__now_ms(void)
 
 /* ------------------------------------------------------------- ISA */
 
-static const char *const isa_names[] = {"auto", "scalar", "sse41", "avx2"};
+static const char *const isa_names[] = {"auto", "scalar", "sse41", "avx2",
+                                         "neon"};
 
 /* EC_ISA_MAX (a build option, e.g. -DEC_ISA_MAX=2 for SSE4.1) caps the
  * instruction sets this build reports and selects: the sanitizer suite
  * runs once with the SSE4.1 kernels as the best ones. */
 #ifndef EC_ISA_MAX
-#define EC_ISA_MAX EC_ISA_AVX2
+#define EC_ISA_MAX EC_ISA_NEON
 #endif
 
 int32_t ec_isa_supported(int32_t isa)
@@ -91,11 +92,15 @@ int32_t ec_isa_supported(int32_t isa)
     case EC_ISA_AUTO:
     case EC_ISA_SCALAR:
         return 1;
-#if EC_HAVE_SIMD
+#if EC_HAVE_SIMD && defined(EC_SIMD_X86)
     case EC_ISA_SSE41:
         return __builtin_cpu_supports("sse4.1") ? 1 : 0;
     case EC_ISA_AVX2:
         return __builtin_cpu_supports("avx2") ? 1 : 0;
+#endif
+#if EC_HAVE_SIMD && defined(EC_SIMD_NEON)
+    case EC_ISA_NEON:  /* Advanced SIMD is mandatory in AArch64 */
+        return 1;
 #endif
     default:
         return 0;
@@ -104,6 +109,7 @@ int32_t ec_isa_supported(int32_t isa)
 
 int32_t ec_isa_best(void)
 {
+    if (ec_isa_supported(EC_ISA_NEON)) return EC_ISA_NEON;
     if (ec_isa_supported(EC_ISA_AVX2)) return EC_ISA_AVX2;
     if (ec_isa_supported(EC_ISA_SSE41)) return EC_ISA_SSE41;
     return EC_ISA_SCALAR;
@@ -111,7 +117,7 @@ int32_t ec_isa_best(void)
 
 const char *ec_isa_name(int32_t isa)
 {
-    if (isa < EC_ISA_AUTO || isa > EC_ISA_AVX2) return NULL;
+    if (isa < EC_ISA_AUTO || isa > EC_ISA_NEON) return NULL;
     return isa_names[isa];
 }
 
@@ -131,7 +137,7 @@ ec_status ec_isa_from_name(const char *name, int32_t *isa)
 {
     int32_t i;
     if (!name || !isa) return EC_EINVAL;
-    i = name_index(isa_names, EC_ISA_AVX2 + 1, name);
+    i = name_index(isa_names, EC_ISA_NEON + 1, name);
     if (i < EC_ISA_AUTO) return EC_EINVAL;
     *isa = i;
     return EC_OK;

@@ -121,7 +121,7 @@ ec_status ec__validate_settings(ec_render *r, const ec_settings *st,
     if (st->ka < 0.0f || st->kd < 0.0f || st->ks < 0.0f ||
         st->shininess < 0.0f || st->k1 < 0.0f || st->k2 < 0.0f)
         return R_FAIL(r, EC_EINVAL, "settings: shading terms must be >= 0");
-    if (st->isa < EC_ISA_AUTO || st->isa > EC_ISA_AVX2)
+    if (st->isa < EC_ISA_AUTO || st->isa > EC_ISA_NEON)
         return R_FAIL(r, EC_EINVAL, "settings: unknown isa %d", (int)st->isa);
     if (!ec_isa_supported(st->isa))
         return R_FAIL(r, EC_EUNSUPPORTED,

@@ -17,11 +17,16 @@
 
 #define EC_MSG_SIZE 256
 
-/* SIMD kernels of the sampling loop (src/simd/): x86 with GCC or Clang,
- * unless built with -DEC_NO_SIMD (make SIMD=0). */
+/* SIMD kernels of the sampling loop (src/simd/): x86 (SSE4.1, AVX2) and
+ * AArch64 (NEON) with GCC or Clang, unless built with -DEC_NO_SIMD (make
+ * SIMD=0). */
 #if !defined(EC_NO_SIMD) && (defined(__x86_64__) || defined(__i386__)) && \
     defined(__GNUC__)
 #define EC_HAVE_SIMD 1
+#define EC_SIMD_X86 1
+#elif !defined(EC_NO_SIMD) && defined(__aarch64__) && defined(__GNUC__)
+#define EC_HAVE_SIMD 1
+#define EC_SIMD_NEON 1
 #else
 #define EC_HAVE_SIMD 0
 #endif

@@ -211,6 +211,41 @@ static void test_method_names(void **state)
     assert_int_equal(ec_method_from_name("brute", NULL), EC_EINVAL);
 }
 
+/* ISA names both ways, and which ISAs this build and CPU run: AArch64
+ * builds with SIMD always have NEON (and auto picks it), x86 never. */
+static void test_isa_names(void **state)
+{
+    static const char *const names[5] = {"auto", "scalar", "sse41", "avx2", "neon"};
+    int32_t i, got;
+    (void)state;
+    assert_int_equal(EC_ISA_NEON, 4);
+    for (i = EC_ISA_AUTO; i <= EC_ISA_NEON; i++) {
+        assert_non_null(ec_isa_name(i));
+        assert_string_equal(ec_isa_name(i), names[i]);
+        got = -7;
+        assert_int_equal(ec_isa_from_name(names[i], &got), EC_OK);
+        assert_int_equal(got, i);
+    }
+    assert_null(ec_isa_name(-1));
+    assert_null(ec_isa_name(EC_ISA_NEON + 1));
+    assert_int_equal(ec_isa_from_name("neo", &got), EC_EINVAL);
+    assert_int_equal(ec_isa_from_name("neon ", &got), EC_EINVAL);
+    assert_int_equal(ec_isa_from_name(NULL, &got), EC_EINVAL);
+    assert_true(ec_isa_supported(EC_ISA_SCALAR));
+    assert_false(ec_isa_supported(EC_ISA_NEON + 1));
+    assert_true(ec_isa_supported(ec_isa_best()));
+#if defined(__aarch64__) && !defined(EC_NO_SIMD)
+    assert_true(ec_isa_supported(EC_ISA_NEON));
+    assert_int_equal(ec_isa_best(), EC_ISA_NEON);
+#else
+    assert_false(ec_isa_supported(EC_ISA_NEON));
+#endif
+#if !defined(__x86_64__) && !defined(__i386__)
+    assert_false(ec_isa_supported(EC_ISA_SSE41));
+    assert_false(ec_isa_supported(EC_ISA_AVX2));
+#endif
+}
+
 static void test_destroy_null(void **state)
 {
     (void)state;
@@ -1294,6 +1329,7 @@ int main(void)
         cmocka_unit_test(test_version),
         cmocka_unit_test(test_status_str),
         cmocka_unit_test(test_method_names),
+        cmocka_unit_test(test_isa_names),
         cmocka_unit_test(test_destroy_null),
         cmocka_unit_test(test_ctx),
         cmocka_unit_test(test_defaults),

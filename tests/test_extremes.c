@@ -32,7 +32,7 @@
 #define FLT_TRUE_MIN 0x1p-149f
 #endif
 
-static int32_t g_isa[4];
+static int32_t g_isa[5];
 static int g_nisa;
 
 /* ------------------------------------------------------------ volumes */
@@ -1742,7 +1742,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_paper_alpha0, setup_alarm_ctx, teardown_alarm_ctx),
     };
     int32_t isa;
-    for (isa = EC_ISA_SCALAR; isa <= EC_ISA_AVX2; isa++)
+    for (isa = EC_ISA_SCALAR; isa <= EC_ISA_NEON; isa++)
         if (ec_isa_supported(isa)) g_isa[g_nisa++] = isa;
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -921,7 +921,7 @@ static int run_methods(const lcase *c, ec_render *R, const ec_camera *cam,
         }
     }
     /* brute on every other ISA: the same bits and the same sample count */
-    for (mi = EC_ISA_SSE41; mi <= EC_ISA_AVX2; mi++) {
+    for (mi = EC_ISA_SSE41; mi <= EC_ISA_NEON; mi++) {
         if (!ec_isa_supported(mi)) continue;
         st.isa = mi;
         memset(&fs, 0, sizeof fs);

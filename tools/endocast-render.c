@@ -140,8 +140,9 @@ static void print_usage(FILE *fp)
 "  --leaf N            pyramid leaf block size, 2..32 (default 4)\n"
 "  --threads N         render threads, 1..256, or 0: every online core\n"
 "                      (default 1)\n"
-"  --isa I             sampling loop: scalar | sse41 | avx2 | auto (default\n"
-"                      auto: the best this CPU has); all give the same bits\n"
+"  --isa I             sampling loop: scalar | sse41 | avx2 | neon | auto\n"
+"                      (default auto: the best this CPU has); all give\n"
+"                      the same bits\n"
 "  --repeat N          render every frame N times and keep the median\n"
 "                      (lower middle for even N); default 1\n"
 "  --compare M         also render every frame with method M on the same\n"
@@ -548,8 +549,8 @@ static int parse_args(int argc, char **argv, options *o)
             }
         } else if (!strcmp(name, "--isa")) {
             if (ec_isa_from_name(val, &o->isa) != EC_OK)
-                return usage_error("--isa '%s': expected scalar, sse41, avx2 "
-                                   "or auto", val);
+                return usage_error("--isa '%s': expected scalar, sse41, avx2, "
+                                   "neon or auto", val);
             if (!ec_isa_supported(o->isa))
                 return usage_error("--isa '%s': not supported by this build "
                                    "or CPU", val);

@@ -15,8 +15,12 @@ const ec__kern *ec__kern_select(int32_t isa, const ec_volume *v)
                   (double)(v->n[1] - 1) * (double)v->row +
                   (double)(v->n[2] - 1) * (double)v->slice;
     if (last + 8.0 < 2147483647.0) {
+#if defined(EC_SIMD_X86)
         if (isa == EC_ISA_AVX2) return ec__kern_avx2(v->type);
         if (isa == EC_ISA_SSE41) return ec__kern_sse41(v->type);
+#elif defined(EC_SIMD_NEON)
+        if (isa == EC_ISA_NEON) return ec__kern_neon(v->type);
+#endif
     }
 #else
     (void)isa;

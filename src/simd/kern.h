@@ -40,7 +40,7 @@ typedef struct ec__kern {
                             const struct ec__ray *r, int32_t k0, int32_t n);
 } ec__kern;
 
-/* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2) and a volume
+/* The kernels for isa (EC_ISA_SCALAR/SSE41/AVX2/NEON) and a volume
  * (simd/dispatch.c); the scalar
  * ones when the ISA is not built in or the volume's byte offsets exceed
  * the 32-bit range of the gathers. */
@@ -55,11 +55,15 @@ const ec__kern *ec__kern_nearest(int32_t type);
 int32_t ec__opaque_cells_scalar(const struct ec__frame *fr,
                                 const struct ec__ray *r, int32_t k0,
                                 int32_t n);
-/* The SIMD kernels (simd/sse41.c, simd/avx2.c, simd/avx2x4.c). */
-#if EC_HAVE_SIMD
+/* The SIMD kernels (simd/sse41.c, simd/avx2.c, simd/avx2x4.c on x86;
+ * simd/neon.c on AArch64). */
+#if EC_HAVE_SIMD && defined(EC_SIMD_X86)
 const ec__kern *ec__kern_sse41(int32_t type);
 const ec__kern *ec__kern_avx2(int32_t type);
 const ec__kern *ec__kern_avx2x4(int32_t type);
+#endif
+#if EC_HAVE_SIMD && defined(EC_SIMD_NEON)
+const ec__kern *ec__kern_neon(int32_t type);
 #endif
 
 #endif /* EC_SIMD_KERN_H */

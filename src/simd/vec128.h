@@ -1,12 +1,16 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * The 4-lane (128-bit) vector macros of simd/kern_impl.h, shared by the
- * SSE4.1 kernels and the 4-lane AVX2 kernels; the includer defines
+ * SSE4.1 kernels, the 4-lane AVX2 kernels and the NEON kernels (through
+ * SIMDe); the includer defines
  * VGATHER and KNAME.
  */
 #ifndef EC_SIMD_VEC128_H
 #define EC_SIMD_VEC128_H
+/* (the NEON kernels, simd/neon.c, include SIMDe's SSE4.1 header instead) */
+#ifndef EC_VEC128_SIMDE
 #include <smmintrin.h>
+#endif
 
 #define VF __m128
 #define VI __m128i

@@ -1020,7 +1020,7 @@ static int run_frame(src *s, scene *sc, const ec_camera *cam,
     CHECK(st.ert_eps >= 0.0f && st.ert_eps < 1.0f);
     if (with_stats) {
         CHECK(fs.struct_size == sizeof fs);
-        CHECK(fs.isa >= EC_ISA_SCALAR && fs.isa <= EC_ISA_AVX2);
+        CHECK(fs.isa >= EC_ISA_SCALAR && fs.isa <= EC_ISA_NEON);
         CHECK(st.isa == EC_ISA_AUTO || fs.isa == st.isa ||
               st.precision == EC_PRECISION_DOUBLE ||
               st.interp == EC_INTERP_NEAREST);

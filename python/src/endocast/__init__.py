@@ -57,7 +57,7 @@ def isa_best() -> str:
 
 def isa_supported(isa: Union[str, int]) -> bool:
     """True if this build and CPU can run the ISA ("scalar", "sse41",
-    "avx2", "auto")."""
+    "avx2", "neon", "auto")."""
     from ._core import _isa_value
     return bool(lib.ec_isa_supported(_isa_value(isa)))
 

@@ -838,7 +838,7 @@ class Renderer(_Closable):
             **settings: any ec_settings field by name: ns, step, ert_eps
                 (or ert), t_max, shade (bool or "on"/"off"), ka, kd, ks,
                 shininess, k1, k2, isa ("auto", "scalar", "sse41",
-                "avx2"), interp ("trilinear", "nearest"), precision
+                "avx2", "neon"), interp ("trilinear", "nearest"), precision
                 ("float", "double"), max_level, gradient ("field",
                 "voxel", "cell"). Omitted fields keep ec_settings_init's
                 defaults; None also keeps the default.
