@@ -82,12 +82,15 @@ tests=""
 for s in tests/test_*.c; do
     n=${s#tests/}; tests="$tests $BO/tests/${n%.c}"
 done
+echo "check-$arch: building in $BO with $CROSS_CC (log: $BO/build.log)"
 make --no-print-directory -j"${CROSS_JOBS:-2}" O="$BO" CC="$CROSS_CC" \
     AR="$triple-ar" WERROR="${WERROR:-1}" WITH_PNG=0 WITH_EXR=0 \
     WITH_DICOM=0 WITH_ZLIB=1 \
     CFLAGS="-I$SYSROOT/usr/include" \
     LDFLAGS="-L$LIBS1 -Wl,-rpath-link,$LIBS1:$LIBS2 -Wl,-rpath,$LIBS1:$LIBS2" \
-    lib tools examples $tests
+    lib tools examples $tests >"$BO/build.log" 2>&1 || {
+    tail -n 60 "$BO/build.log" >&2
+    echo "check-$arch: build failed (all of it in $BO/build.log)" >&2; exit 1; }
 t1=$(date +%s)
 echo "check-$arch: built in $((t1 - t0)) s; running the suite under $QEMU"
 
