@@ -72,7 +72,12 @@ def test_bad_names(tube_renderer):
     with pytest.raises(endocast.InvalidArgument, match="interp"):
         tube_renderer.run(**CAM, interp="cubic")
     with pytest.raises(endocast.InvalidArgument, match="isa"):
-        tube_renderer.run(**CAM, isa="neon")
+        tube_renderer.run(**CAM, isa="altivec")
+    # a known ISA this build or CPU lacks (NEON off AArch64, AVX2 on ARM)
+    for isa in ("neon", "avx2"):
+        if not endocast.isa_supported(isa):
+            with pytest.raises(endocast.Unsupported, match=isa):
+                tube_renderer.run(**CAM, isa=isa)
     with pytest.raises(TypeError, match="unknown setting 'speed'"):
         tube_renderer.run(**CAM, speed=3)
     with pytest.raises(endocast.InvalidArgument, match="ns"):
