@@ -114,8 +114,10 @@ ifneq ($(filter x86_64% i686% i586% i386% amd64%,$(MACHINE)),)
 SIMD ?= 1
 SIMD_ARCH_SRC := src/simd/sse41.c src/simd/avx2.c src/simd/avx2x4.c
 else ifneq ($(filter aarch64% arm64%,$(MACHINE)),)
-SIMD ?= 1
+SIMDE_DIR ?= /usr/include/simde
+SIMD ?= $(if $(wildcard $(SIMDE_DIR)/x86/sse4.1.h),1,0)
 SIMD_ARCH_SRC := src/simd/neon.c
+NEON_NOTE := NEON $(if $(filter 1,$(SIMD)),on,OFF (SIMDe not found in $(SIMDE_DIR): apt-get install libsimde-dev))
 else
 SIMD := 0
 endif
@@ -173,6 +175,7 @@ features:
 	      "gzip NRRD $(if $(filter 1,$(WITH_ZLIB)),on,OFF (zlib not found: apt-get install zlib1g-dev))," \
 	      "DICOM $(if $(filter 1,$(WITH_DICOM)),on,OFF (GDCM not found: apt-get install libgdcm-dev))," \
 	      "threads $(if $(filter 1,$(EC_THREADS)),on,off)"
+	@$(if $(NEON_NOTE),echo "endocast $(VERSION): $(NEON_NOTE)",:)
 
 $(O)/obj/src/io/%.o: src/io/%.c include/ec_io.h include/endocast.h src/io/io_internal.h
 	@mkdir -p $(dir $@)
@@ -209,7 +212,6 @@ $(O)/obj/src/simd/avx2x4.o $(O)/pic/src/simd/avx2x4.o: SIMD_FLAGS := -mavx2
 # NEON is part of the AArch64 baseline: no -m flag, only SIMDe's headers
 # (a directory of their own: a cross compiler keeps the host's
 # /usr/include out of its search path).
-SIMDE_DIR ?= /usr/include/simde
 $(O)/obj/src/simd/neon.o $(O)/pic/src/simd/neon.o: SIMD_FLAGS := -isystem $(SIMDE_DIR)
 
 $(O)/obj/src/simd/%.o: src/simd/%.c $(wildcard src/simd/*.h) include/endocast.h $(wildcard src/*.h)
