@@ -565,5 +565,10 @@ check-aarch64:
 check-armhf:
 	sh tests/cross/check.sh armhf $(O)
 check-arm: check-aarch64 check-armhf
+# AArch64 instructions a ray, NEON against scalar, on the bronchus phantom
+# under qemu-user (tests/cross/count.sh; COUNT_SIZE=64 pixels a side)
+.PHONY: count-aarch64
+count-aarch64:
+	sh tests/cross/count.sh $(O) $(or $(COUNT_SIZE),64)
 cross-deps:
 	sh tests/cross/deps.sh

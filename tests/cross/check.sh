@@ -14,7 +14,7 @@
 # aarch64 builds the NEON kernels (SIMDe over the SSE4.1 backend), armhf
 # (ARMv7, VFPv3-D16) the scalar path only.
 # EC_LOSSLESS_CASES (default 300 here) and the other test variables pass
-# through.
+# through; CROSS_BUILD_ONLY=1 stops after the build (tests/cross/count.sh).
 set -e
 arch=$1
 O=${2:-build}
@@ -92,6 +92,9 @@ make --no-print-directory -j"${CROSS_JOBS:-2}" O="$BO" CC="$CROSS_CC" \
     tail -n 60 "$BO/build.log" >&2
     echo "check-$arch: build failed (all of it in $BO/build.log)" >&2; exit 1; }
 t1=$(date +%s)
+if [ -n "$CROSS_BUILD_ONLY" ]; then
+    echo "check-$arch: built in $((t1 - t0)) s"; exit 0
+fi
 echo "check-$arch: built in $((t1 - t0)) s; running the suite under $QEMU"
 
 fail=0
