@@ -12,8 +12,8 @@
  * tiny before rounding, x86 after, so a result whose exact value lies in
  * (FLT_MIN (1 - 2^-25), FLT_MIN) becomes FLT_MIN on x86 and 0 on ARM (and
  * the same for doubles at DBL_MIN); docs/ARM.md says where the renderer
- * meets that. Only the flush bit is changed; the rounding mode and the
- * other bits stay the caller's.
+ * meets that (test_extremes pins one such scene). Only the flush bit is
+ * changed; the rounding mode and the other bits stay the caller's.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cpu.h"

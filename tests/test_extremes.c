@@ -1298,6 +1298,53 @@ static void test_denormal_sphere(void **state)
 #endif
 }
 
+/* The one place where x86 and ARM flush differently (docs/ARM.md): ARM
+ * decides that a result is tiny before rounding, x86 after. A uniform f32
+ * volume of v = 7 FLT_MIN (1 - 2^-24) under a TF over [0, 7] that is
+ * transparent at 0 and opaque at 7: the TF coordinate v * (float)(1/7) is
+ * exactly FLT_MIN (1 - 2.3e-8), which x86 rounds to FLT_MIN (a sample of
+ * opacity FLT_MIN: every pixel gets A > 0 and a depth) and ARM flushes to
+ * 0 (a transparent sample: no pixel lit). Pinned per architecture so that
+ * the documentation stays true. */
+static void test_flt_min_tininess(void **state)
+{
+#if EC_TEST_FPU
+    enum { N = 8, PX = 8 };
+    ec_ctx *ctx = *state;
+    vspec vs = {EC_F32, {N, N, N}, {1, 1, 1}, {0, 0, 0}};
+    float v[N * N * N], e[3] = {3.6f, 3.4f, -5.0f}, f[3] = {0.0f, 0.0f, 1.0f};
+    float tab[8] = {1, 1, 1, 0, 1, 1, 1, 1};
+    const float vv = 8.228459895236627e-38f; /* 0x1.bffffep-124 */
+    ec_tf *tf = NULL;
+    ec_camera cam;
+    ec_settings st;
+    img ref;
+    scene s;
+    int i, lit = 0;
+    /* the product is below FLT_MIN before rounding and rounds to it */
+    assert_true((double)vv * (double)(1.0f / 7.0f) < (double)FLT_MIN);
+    assert_true((float)((double)vv * (double)(1.0f / 7.0f)) == FLT_MIN);
+    for (i = 0; i < N * N * N; i++) v[i] = vv;
+    scene_open_vals(&s, ctx, &vs, v, 0, 1, 0, PX, PX, 1);
+    cam_set(&cam, e, f, 30.0f);
+    assert_int_equal(ec_tf_create(ctx, tab, 2, 0.0f, 7.0f, 0.0f, &tf), EC_OK);
+    scene_tf(&s, tf);
+    settings_base(&st, 0.0f, 1, 4);
+    render_all(&s, &cam, &st, &ref, NULL, "FLT_MIN tininess");
+    for (i = 0; i < PX * PX; i++) lit += ref.rgba[4 * i + 3] != 0.0f;
+#if defined(__x86_64__) || defined(__i386__)
+    if (lit != PX * PX) fail_msg("x86: %d of %d pixels lit, want all (tiny after rounding)", lit, PX * PX);
+#else
+    if (lit != 0) fail_msg("ARM: %d of %d pixels lit, want none (tiny before rounding)", lit, PX * PX);
+#endif
+    img_free(&ref);
+    scene_close(&s);
+#else
+    (void)state;
+    skip();
+#endif
+}
+
 /* TF all transparent: black, no depth, and the skipping methods evaluate
  * no sample at all. */
 static void test_tf_transparent(void **state)
@@ -1739,6 +1786,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_tmax_large, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_denormal_settings, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_denormal_sphere, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_flt_min_tininess, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_paper_alpha0, setup_alarm_ctx, teardown_alarm_ctx),
     };
     int32_t isa;
