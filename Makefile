@@ -117,15 +117,22 @@ DICOM_CXXFLAGS := -std=c++11 $(if $(GDCM_INC),-isystem $(GDCM_INC))
 IO_LIBS += $(GDCM_LIBS) -lstdc++
 endif
 
-# SIMD kernels (src/simd/): x86 only; SIMD=0 builds the scalar path alone.
+# SIMD kernels (src/simd/): x86 (SSE4.1, AVX2) and AArch64 (NEON, on
+# SIMDe's headers: SIMDE_DIR); SIMD=0 builds the scalar path alone.
 MACHINE := $(shell $(CC) -dumpmachine 2>/dev/null)
 ifneq ($(filter x86_64% i686% i586% i386% amd64%,$(MACHINE)),)
 SIMD ?= 1
+SIMD_ARCH_SRC := src/simd/sse41.c src/simd/avx2.c src/simd/avx2x4.c
+else ifneq ($(filter aarch64% arm64%,$(MACHINE)),)
+SIMDE_DIR ?= /usr/include/simde
+SIMD ?= $(if $(wildcard $(SIMDE_DIR)/x86/sse4.1.h),1,0)
+SIMD_ARCH_SRC := src/simd/neon.c
+NEON_NOTE := NEON $(if $(filter 1,$(SIMD)),on,OFF (SIMDe not found in $(SIMDE_DIR): apt-get install libsimde-dev))
 else
 SIMD := 0
 endif
 ifeq ($(SIMD),1)
-SIMD_SRC := src/simd/sse41.c src/simd/avx2.c src/simd/avx2x4.c
+SIMD_SRC := $(SIMD_ARCH_SRC)
 else
 BASEFLAGS += -DEC_NO_SIMD
 SIMD_SRC :=
@@ -178,6 +185,7 @@ features:
 	      "gzip NRRD $(if $(filter 1,$(WITH_ZLIB)),on,OFF (zlib not found: apt-get install zlib1g-dev))," \
 	      "DICOM $(if $(filter 1,$(WITH_DICOM)),on,OFF (GDCM not found: apt-get install libgdcm-dev))," \
 	      "threads $(if $(filter 1,$(EC_THREADS)),on,off)"
+	@$(if $(NEON_NOTE),echo "endocast $(VERSION): $(NEON_NOTE)",:)
 
 $(O)/obj/src/io/%.o: src/io/%.c include/ec_io.h include/endocast.h src/io/io_internal.h
 	@mkdir -p $(dir $@)
@@ -211,6 +219,10 @@ $(O)/obj/src/ray.o $(O)/pic/src/ray.o: ALL_CFLAGS += -fno-trapping-math
 $(O)/obj/src/simd/sse41.o $(O)/pic/src/simd/sse41.o: SIMD_FLAGS := -msse4.1
 $(O)/obj/src/simd/avx2.o $(O)/pic/src/simd/avx2.o: SIMD_FLAGS := -mavx2
 $(O)/obj/src/simd/avx2x4.o $(O)/pic/src/simd/avx2x4.o: SIMD_FLAGS := -mavx2
+# NEON is part of the AArch64 baseline: no -m flag, only SIMDe's headers
+# (a directory of their own: a cross compiler keeps the host's
+# /usr/include out of its search path).
+$(O)/obj/src/simd/neon.o $(O)/pic/src/simd/neon.o: SIMD_FLAGS := -isystem $(SIMDE_DIR)
 
 $(O)/obj/src/simd/%.o: src/simd/%.c $(wildcard src/simd/*.h) include/endocast.h $(wildcard src/*.h)
 	@mkdir -p $(dir $@)
@@ -638,3 +650,21 @@ uninstall:
 
 clean:
 	rm -rf $(O) $(O)-asan $(O)-asan-sse41 $(O)-tsan $(O)-nothreads $(O)-nothreads-noclock $(O)-deps $(O)-musl $(O)-nosimd $(O)-fuzz
+
+# The cmocka suite cross-built for ARM and run under qemu-user
+# (tests/cross/check.sh; the toolchain, qemu-user-static and SIMDe from
+# sh tests/cross/deps.sh, as root): aarch64 with the NEON kernels, armhf
+# (32-bit ARMv7) on the scalar path, each in $(O)-ARCH with -Werror.
+.PHONY: check-aarch64 check-armhf check-arm cross-deps
+check-aarch64:
+	sh tests/cross/check.sh aarch64 $(O)
+check-armhf:
+	sh tests/cross/check.sh armhf $(O)
+check-arm: check-aarch64 check-armhf
+# AArch64 instructions a ray, NEON against scalar, on the bronchus phantom
+# under qemu-user (tests/cross/count.sh; COUNT_SIZE=64 pixels a side)
+.PHONY: count-aarch64
+count-aarch64:
+	sh tests/cross/count.sh $(O) $(or $(COUNT_SIZE),64)
+cross-deps:
+	sh tests/cross/deps.sh

@@ -32,7 +32,7 @@
 #define FLT_TRUE_MIN 0x1p-149f
 #endif
 
-static int32_t g_isa[4];
+static int32_t g_isa[5];
 static int g_nisa;
 
 /* ------------------------------------------------------------ volumes */
@@ -1182,9 +1182,9 @@ static void test_scalar_extremes(void **state)
 }
 
 /* Denormal f32 voxels. Rendering runs with denormals treated as zero on
- * x86 (docs/SPEC-NOTES.md 5), so a TF that is opaque for every positive
- * scalar sees zeros there: a black image. Elsewhere only validity and
- * losslessness are asserted. Also a TF range so narrow that its scale
+ * x86 and ARM (docs/SPEC-NOTES.md 5, docs/ARM.md), so a TF that is opaque
+ * for every positive scalar sees zeros there: a black image. Elsewhere
+ * only validity and losslessness are asserted. Also a TF range so narrow that its scale
  * (m-1)/(hi-lo) overflows float. */
 static void test_denormals(void **state)
 {
@@ -1208,7 +1208,7 @@ static void test_denormals(void **state)
     scene_tf(&s, tf);
     settings_base(&st, 0.0f, 1, 4);
     render_all(&s, &cam, &st, &ref, NULL, "denormal volume");
-#if defined(__x86_64__) || defined(__SSE__)
+#if EC_TEST_FPU
     for (i = 0; i < 49; i++)
         if (ref.rgba[4 * i + 3] != 0.0f || ref.z[i] != INFINITY)
             fail_msg("denormal volume: pixel %d A %g Z %g, want black (DAZ)", i,
@@ -1241,6 +1241,108 @@ static void test_denormals(void **state)
     }
     img_free(&ref);
     scene_close(&s);
+}
+
+/* The f32 sphere of issue 26: voxels 1e-40 (denormal) inside a radius,
+ * 0 outside, under a TF over [0, FLT_MIN] that is opaque for every
+ * positive value. Frames read denormals as zero on x86 (DAZ) and on ARM
+ * (FZ flushes inputs too), so none of the 64 x 64 pixels is lit, with
+ * every method and ISA; the same sphere at 2 FLT_MIN (normal) lights
+ * them, so the scene does show what it would. */
+static void test_denormal_sphere(void **state)
+{
+#if EC_TEST_FPU
+    enum { N = 16, PX = 64 };
+    ec_ctx *ctx = *state;
+    vspec vs = {EC_F32, {N, N, N}, {1, 1, 1}, {0, 0, 0}};
+    float *v = malloc(sizeof(float) * N * N * N);
+    float e[3] = {7.5f, 7.5f, -20.0f}, f[3] = {0.0f, 0.0f, 1.0f};
+    float tab[8] = {1, 1, 1, 0, 1, 1, 1, 1};
+    ec_tf *tf = NULL;
+    ec_camera cam;
+    ec_settings st;
+    img ref;
+    scene s;
+    int i, j, k, pass, lit;
+    assert_non_null(v);
+    for (pass = 0; pass < 2; pass++) {
+        const float in = pass == 0 ? 1e-40f : 2.0f * FLT_MIN;
+        for (k = 0; k < N; k++)
+            for (j = 0; j < N; j++)
+                for (i = 0; i < N; i++) {
+                    float dx = (float)i - 7.5f, dy = (float)j - 7.5f,
+                          dz = (float)k - 7.5f;
+                    v[(k * N + j) * N + i] =
+                        dx * dx + dy * dy + dz * dz <= 36.0f ? in : 0.0f;
+                }
+        scene_open_vals(&s, ctx, &vs, v, 0, 2.0 * FLT_MIN, 0, PX, PX, 1);
+        cam_set(&cam, e, f, 40.0f);
+        assert_int_equal(ec_tf_create(ctx, tab, 2, 0.0f, FLT_MIN, 0.0f, &tf), EC_OK);
+        scene_tf(&s, tf);
+        settings_base(&st, 0.0f, 1, 4);
+        render_all(&s, &cam, &st, &ref, NULL, pass == 0 ? "denormal sphere" : "FLT_MIN sphere");
+        for (lit = 0, i = 0; i < PX * PX; i++)
+            lit += ref.rgba[4 * i + 3] != 0.0f || ref.z[i] != INFINITY;
+        if (pass == 0 && lit != 0)
+            fail_msg("denormal sphere: %d of %d pixels lit, want 0 (denormals read as 0)",
+                     lit, PX * PX);
+        if (pass == 1 && lit < PX * PX / 8)
+            fail_msg("2 FLT_MIN sphere: only %d of %d pixels lit", lit, PX * PX);
+        img_free(&ref);
+        scene_close(&s);
+    }
+    free(v);
+#else
+    (void)state;
+    skip();
+#endif
+}
+
+/* The one place where x86 and ARM flush differently (docs/ARM.md): ARM
+ * decides that a result is tiny before rounding, x86 after. A uniform f32
+ * volume of v = 7 FLT_MIN (1 - 2^-24) under a TF over [0, 7] that is
+ * transparent at 0 and opaque at 7: the TF coordinate v * (float)(1/7) is
+ * exactly FLT_MIN (1 - 2.3e-8), which x86 rounds to FLT_MIN (a sample of
+ * opacity FLT_MIN: every pixel gets A > 0 and a depth) and ARM flushes to
+ * 0 (a transparent sample: no pixel lit). Pinned per architecture so that
+ * the documentation stays true. */
+static void test_flt_min_tininess(void **state)
+{
+#if EC_TEST_FPU
+    enum { N = 8, PX = 8 };
+    ec_ctx *ctx = *state;
+    vspec vs = {EC_F32, {N, N, N}, {1, 1, 1}, {0, 0, 0}};
+    float v[N * N * N], e[3] = {3.6f, 3.4f, -5.0f}, f[3] = {0.0f, 0.0f, 1.0f};
+    float tab[8] = {1, 1, 1, 0, 1, 1, 1, 1};
+    const float vv = 8.228459895236627e-38f; /* 0x1.bffffep-124 */
+    ec_tf *tf = NULL;
+    ec_camera cam;
+    ec_settings st;
+    img ref;
+    scene s;
+    int i, lit = 0;
+    /* the product is below FLT_MIN before rounding and rounds to it */
+    assert_true((double)vv * (double)(1.0f / 7.0f) < (double)FLT_MIN);
+    assert_true((float)((double)vv * (double)(1.0f / 7.0f)) == FLT_MIN);
+    for (i = 0; i < N * N * N; i++) v[i] = vv;
+    scene_open_vals(&s, ctx, &vs, v, 0, 1, 0, PX, PX, 1);
+    cam_set(&cam, e, f, 30.0f);
+    assert_int_equal(ec_tf_create(ctx, tab, 2, 0.0f, 7.0f, 0.0f, &tf), EC_OK);
+    scene_tf(&s, tf);
+    settings_base(&st, 0.0f, 1, 4);
+    render_all(&s, &cam, &st, &ref, NULL, "FLT_MIN tininess");
+    for (i = 0; i < PX * PX; i++) lit += ref.rgba[4 * i + 3] != 0.0f;
+#if defined(__x86_64__) || defined(__i386__)
+    if (lit != PX * PX) fail_msg("x86: %d of %d pixels lit, want all (tiny after rounding)", lit, PX * PX);
+#else
+    if (lit != 0) fail_msg("ARM: %d of %d pixels lit, want none (tiny before rounding)", lit, PX * PX);
+#endif
+    img_free(&ref);
+    scene_close(&s);
+#else
+    (void)state;
+    skip();
+#endif
 }
 
 /* TF all transparent: black, no depth, and the skipping methods evaluate
@@ -1545,10 +1647,10 @@ static void test_step_extremes(void **state)
 }
 
 /* Denormal step and t_max: frames are set up with denormals treated as
- * zero on x86, so they read as 0 (the default step, no limit). */
+ * zero (x86 and ARM), so they read as 0 (the default step, no limit). */
 static void test_denormal_settings(void **state)
 {
-#if defined(__x86_64__) || defined(__SSE__)
+#if EC_TEST_FPU
     ec_ctx *ctx = *state;
     double u[3] = {6.0, 5.0, -10.0};
     float e[3];
@@ -1683,10 +1785,12 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_step_extremes, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_tmax_large, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_denormal_settings, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_denormal_sphere, setup_alarm_ctx, teardown_alarm_ctx),
+        cmocka_unit_test_setup_teardown(test_flt_min_tininess, setup_alarm_ctx, teardown_alarm_ctx),
         cmocka_unit_test_setup_teardown(test_paper_alpha0, setup_alarm_ctx, teardown_alarm_ctx),
     };
     int32_t isa;
-    for (isa = EC_ISA_SCALAR; isa <= EC_ISA_AVX2; isa++)
+    for (isa = EC_ISA_SCALAR; isa <= EC_ISA_NEON; isa++)
         if (ec_isa_supported(isa)) g_isa[g_nisa++] = isa;
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
