@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * endocast optional I/O: PNG and OpenEXR writers, NRRD/raw and DICOM
- * series volume readers, transfer-function and camera-path text readers.
+ * endocast optional I/O: PNG writers (to a file or into memory), the
+ * OpenEXR writer, NRRD/raw and DICOM series volume readers, transfer-function and camera-path text readers.
  *
  * This part is separate from the core library: the core never includes
  * png.h, openexr.h or zlib.h. Writers that were not built (WITH_PNG=0,
@@ -192,9 +192,38 @@ EC_API ec_status ec_io_path_frames(const float *cams, int32_t n,
                                    const ec_io_read_options *opt,
                                    float **out, char *msg, size_t msg_size);
 
-/* Frees memory returned by ec_io_read_tf / ec_io_read_path, given the
- * options (or NULL) that read it. */
+/* Frees memory returned by ec_io_read_tf / ec_io_read_path /
+ * ec_io_path_frames / ec_io_encode_png / ec_io_encode_png_gray, given the
+ * options (or NULL) that made it. */
 EC_API void ec_io_free(const ec_io_read_options *opt, void *p);
+
+/* The PNG file of ec_io_write_png (the same bytes), in memory: the 8-bit
+ * RGBA PNG of a premultiplied float RGBA image whose row y starts at
+ * (const char *)rgba + y * row_bytes (0: packed, 16 * width bytes; else a
+ * multiple of 4, at least 16 * width). On success *out holds *out_size
+ * bytes from opt's allocator (NULL opt: libc); free it with
+ * ec_io_free(opt, *out). On failure *out is NULL and *out_size 0: EC_EINVAL
+ * for a NULL image, out or out_size, a size below 1x1 or a bad row_bytes,
+ * EC_EOVERFLOW for sizes whose bytes overflow, EC_ENOMEM, and
+ * EC_EUNSUPPORTED when libpng was not built in. Only the allocator and
+ * ctx fields of opt are used. Writes nothing to any file. */
+EC_API ec_status ec_io_encode_png(const float *rgba, int32_t width,
+                                  int32_t height, size_t row_bytes,
+                                  const ec_io_read_options *opt, void **out,
+                                  size_t *out_size, char *msg,
+                                  size_t msg_size);
+
+/* The PNG file of ec_io_write_png_gray (the same bytes), in memory: one
+ * float plane (row y at (const char *)plane + y * row_bytes; 0: packed,
+ * 4 * width bytes) mapped linearly from [lo, hi] to [255, 0], non-finite
+ * values black; lo > hi maps larger values brighter. Memory, errors and
+ * opt as ec_io_encode_png; EC_ENONFINITE for a non-finite lo or hi. */
+EC_API ec_status ec_io_encode_png_gray(const float *plane, int32_t width,
+                                       int32_t height, size_t row_bytes,
+                                       float lo, float hi,
+                                       const ec_io_read_options *opt,
+                                       void **out, size_t *out_size,
+                                       char *msg, size_t msg_size);
 
 #ifdef __cplusplus
 }

@@ -1771,6 +1771,241 @@ static void test_path_frames(void **state)
                                        sizeof g_msg), EC_EINVAL);
 }
 
+/* ------------------------------------------------- PNG encoded in memory */
+
+/* The whole file at path into buf (cap bytes); its size, or 0. */
+static size_t slurp(const char *path, unsigned char *buf, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    size_t n;
+    if (f == NULL)
+        return 0;
+    n = fread(buf, 1, cap, f);
+    fclose(f);
+    return n;
+}
+
+/* An allocator that fails its fail_at-th call (1-based; 0: never), over
+ * the counting one. */
+typedef struct fail_alloc {
+    count_alloc c;
+    long calls, fail_at;
+} fail_alloc;
+
+static void *fail_alloc_fn(void *user, size_t size, size_t align)
+{
+    fail_alloc *f = (fail_alloc *)user;
+    if (++f->calls == f->fail_at)
+        return NULL;
+    return count_alloc_fn(&f->c, size, align);
+}
+
+static void fail_free_fn(void *user, void *ptr)
+{
+    count_free_fn(&((fail_alloc *)user)->c, ptr);
+}
+
+static void test_png_encode(void **state)
+{
+    enum { W = 37, H = 23, PAD = 3 };  /* PAD floats after each row */
+    static float rgba[W * H * 4], padded[H * (W * 4 + PAD)];
+    static float plane[W * H], plane_padded[H * (W + PAD)];
+    static unsigned char file[1 << 16], dec[W * H * 4];
+    char p[1024];
+    void *out = NULL, *out2 = NULL;
+    size_t n = 0, n2 = 0, nf;
+    ec_io_read_options o;
+    count_alloc c;
+    int i, x, y;
+    (void)state;
+
+    for (i = 0; i < W * H * 4; ++i)  /* every 8-bit level, and beyond */
+        rgba[i] = (float)((i * 7919) % 1400) / 1000.0f - 0.2f;
+    rgba[0] = NAN;
+    rgba[5] = INFINITY;
+    for (i = 0; i < W * H; ++i)
+        plane[i] = (float)((i * 31) % 101) - 20.0f;
+    plane[3] = NAN;
+    for (y = 0; y < H; ++y) {
+        for (x = 0; x < W * 4 + PAD; ++x)  /* padding: 0.9, never encoded */
+            padded[y * (W * 4 + PAD) + x] = x < W * 4 ? rgba[y * W * 4 + x]
+                                                      : 0.9f;
+        for (x = 0; x < W + PAD; ++x)
+            plane_padded[y * (W + PAD) + x] = x < W ? plane[y * W + x] : 7.0f;
+    }
+
+    if (!(ec_io_features() & EC_IO_PNG)) {
+        out = (void *)rgba;
+        n = 5;
+        assert_int_equal(ec_io_encode_png(rgba, W, H, 0, NULL, &out, &n, g_msg,
+                                          sizeof g_msg),
+                         EC_EUNSUPPORTED);
+        assert_null(out);
+        assert_int_equal(n, 0);
+        skip();
+    }
+
+    /* The file writer's bytes, packed or with padded rows. */
+    tpath(p, sizeof p, "enc.png");
+    assert_int_equal(ec_io_write_png(p, rgba, W, H, g_msg, sizeof g_msg), EC_OK);
+    nf = slurp(p, file, sizeof file);
+    assert_true(nf > 8 && nf < sizeof file);
+    counted_options(&o, &c);
+    assert_int_equal(ec_io_encode_png(rgba, W, H, 0, &o, &out, &n, g_msg,
+                                      sizeof g_msg),
+                     EC_OK);
+    assert_non_null(out);
+    assert_int_equal(n, nf);
+    assert_memory_equal(out, file, nf);
+    assert_int_equal(ec_io_encode_png(padded, W, H, (W * 4 + PAD) * 4, &o,
+                                      &out2, &n2, g_msg, sizeof g_msg),
+                     EC_OK);
+    assert_int_equal(n2, nf);
+    assert_memory_equal(out2, file, nf);
+    ec_io_free(&o, out2);
+    out2 = NULL;
+    assert_true(c.allocs > 0);
+
+#if T_PNG
+    /* Round trip through libpng's reader. */
+    {
+        png_image img;
+        memset(&img, 0, sizeof img);
+        img.version = PNG_IMAGE_VERSION;
+        assert_true(png_image_begin_read_from_memory(&img, out, n) != 0);
+        assert_int_equal(img.width, W);
+        assert_int_equal(img.height, H);
+        assert_int_equal(img.format, PNG_FORMAT_RGBA);
+        assert_true(png_image_finish_read(&img, NULL, dec, 0, NULL) != 0);
+        for (i = 0; i < W * H * 4; ++i)
+            assert_int_equal(dec[i], ref_u8(rgba[i]));
+    }
+#endif
+    ec_io_free(&o, out);
+    out = NULL;
+    assert_int_equal(c.live, 0);
+    assert_int_equal(c.allocs, c.frees);
+
+    /* Grey: the file writer's bytes, and larger values brighter when
+     * lo > hi. */
+    tpath(p, sizeof p, "enc_gray.png");
+    assert_int_equal(ec_io_write_png_gray(p, plane, W, H, 80.0f, -20.0f, g_msg,
+                                          sizeof g_msg),
+                     EC_OK);
+    nf = slurp(p, file, sizeof file);
+    assert_true(nf > 8);
+    assert_int_equal(ec_io_encode_png_gray(plane_padded, W, H, (W + PAD) * 4,
+                                           80.0f, -20.0f, &o, &out, &n, g_msg,
+                                           sizeof g_msg),
+                     EC_OK);
+    assert_int_equal(n, nf);
+    assert_memory_equal(out, file, nf);
+#if T_PNG
+    {
+        png_image img;
+        memset(&img, 0, sizeof img);
+        img.version = PNG_IMAGE_VERSION;
+        assert_true(png_image_begin_read_from_memory(&img, out, n) != 0);
+        assert_int_equal(img.format, PNG_FORMAT_GRAY);
+        assert_true(png_image_finish_read(&img, NULL, dec, 0, NULL) != 0);
+        for (i = 0; i < W * H; ++i) {
+            double t, v = (double)plane[i];
+            if (i == 3) {
+                assert_int_equal(dec[i], 0);  /* NaN: black */
+                continue;
+            }
+            t = (v - 80.0) / -100.0;
+            t = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
+            assert_int_equal(dec[i], (int)round(255.0 * (1.0 - t)));
+        }
+    }
+#endif
+    ec_io_free(&o, out);
+    out = NULL;
+    assert_int_equal(c.live, 0);
+
+    /* Every allocation failing in turn: EC_ENOMEM, nothing returned,
+     * nothing leaked; then it succeeds. */
+    {
+        fail_alloc fa;
+        ec_io_read_options fo;
+        long k;
+        ec_status st = EC_ENOMEM;
+        for (k = 1; k < 100 && st == EC_ENOMEM; ++k) {
+            memset(&fa, 0, sizeof fa);
+            fa.fail_at = k;
+            ec_io_read_options_init(&fo);
+            fo.allocator.alloc = fail_alloc_fn;
+            fo.allocator.free = fail_free_fn;
+            fo.allocator.user = &fa;
+            out = (void *)rgba;
+            n = 1;
+            st = ec_io_encode_png(rgba, W, H, 0, &fo, &out, &n, g_msg,
+                                  sizeof g_msg);
+            if (st == EC_ENOMEM) {
+                assert_null(out);
+                assert_int_equal(n, 0);
+                assert_int_equal(fa.c.live, 0);
+                assert_non_null(strstr(g_msg, "memory"));
+            }
+        }
+        assert_int_equal(st, EC_OK);
+        assert_true(k > 2);  /* the pixels and the output both failed once */
+        ec_io_free(&fo, out);
+        assert_int_equal(fa.c.live, 0);
+        out = NULL;
+    }
+
+    /* Bad arguments: EC_EINVAL (EC_ENONFINITE), *out NULL, *out_size 0. */
+#define ENC_FAILS(call, code)                                               \
+    do {                                                                    \
+        out = (void *)rgba;                                                 \
+        n = 99;                                                             \
+        g_msg[0] = '\0';                                                    \
+        assert_int_equal((call), (code));                                   \
+        assert_null(out);                                                   \
+        assert_int_equal(n, 0);                                             \
+        assert_true(g_msg[0] != '\0');                                      \
+    } while (0)
+    ENC_FAILS(ec_io_encode_png(NULL, W, H, 0, NULL, &out, &n, g_msg,
+                               sizeof g_msg), EC_EINVAL);
+    ENC_FAILS(ec_io_encode_png(rgba, 0, H, 0, NULL, &out, &n, g_msg,
+                               sizeof g_msg), EC_EINVAL);
+    ENC_FAILS(ec_io_encode_png(rgba, W, -1, 0, NULL, &out, &n, g_msg,
+                               sizeof g_msg), EC_EINVAL);
+    ENC_FAILS(ec_io_encode_png(rgba, W, H, W * 16 - 4, NULL, &out, &n, g_msg,
+                               sizeof g_msg), EC_EINVAL);
+    ENC_FAILS(ec_io_encode_png(rgba, W, H, W * 16 + 2, NULL, &out, &n, g_msg,
+                               sizeof g_msg), EC_EINVAL);
+    ENC_FAILS(ec_io_encode_png(rgba, INT32_MAX, INT32_MAX, 0, NULL, &out, &n,
+                               g_msg, sizeof g_msg), EC_EOVERFLOW);
+    ENC_FAILS(ec_io_encode_png_gray(plane, W, H, 0, NAN, 1.0f, NULL, &out, &n,
+                                    g_msg, sizeof g_msg), EC_ENONFINITE);
+    ENC_FAILS(ec_io_encode_png_gray(plane, W, H, 0, 0.0f, INFINITY, NULL, &out,
+                                    &n, g_msg, sizeof g_msg), EC_ENONFINITE);
+    {
+        ec_io_read_options bad;
+        ec_io_read_options_init(&bad);
+        bad.struct_size = 3;
+        ENC_FAILS(ec_io_encode_png(rgba, W, H, 0, &bad, &out, &n, g_msg,
+                                   sizeof g_msg), EC_EINVAL);
+        ec_io_read_options_init(&bad);
+        bad.allocator.alloc = count_alloc_fn;  /* no free */
+        ENC_FAILS(ec_io_encode_png(rgba, W, H, 0, &bad, &out, &n, g_msg,
+                                   sizeof g_msg), EC_EINVAL);
+    }
+#undef ENC_FAILS
+    n = 5;
+    assert_int_equal(ec_io_encode_png(rgba, W, H, 0, NULL, NULL, &n, g_msg,
+                                      sizeof g_msg),
+                     EC_EINVAL);
+    assert_int_equal(n, 0);
+    out = (void *)rgba;
+    assert_int_equal(ec_io_encode_png(rgba, W, H, 0, NULL, &out, NULL, NULL, 0),
+                     EC_EINVAL);
+    assert_null(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1785,6 +2020,7 @@ int main(void)
         cmocka_unit_test(test_nrrd_fuzz),
         cmocka_unit_test(test_raw),
         cmocka_unit_test(test_png),
+        cmocka_unit_test(test_png_encode),
         cmocka_unit_test(test_exr),
         cmocka_unit_test(test_tf),
         cmocka_unit_test(test_path),
