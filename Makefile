@@ -279,6 +279,12 @@ endif
 	    if [ $$fail -ne 0 ]; then echo "check: FAILED"; exit 1; fi; \
 	    echo "check: all test binaries passed"
 
+# The libraries the I/O part of this configuration links (the Python
+# binding's build reads them: python/endocast_build.py).
+.PHONY: print-io-libs
+print-io-libs:
+	@echo $(IO_LIBS)
+
 # Python binding (python/): a venv in $(O)/py-venv (reused when it works),
 # pip install ./python (its libendocast.a built with -fPIC in $(O)/py-lib),
 # pytest, and pynrrd and OpenEXR when pip can get them (their tests skip

@@ -5,11 +5,11 @@ Two steps run at build time, both driven by setup.py:
 * ``build_static_library`` builds ``libendocast.a`` with the project's own
   Makefile (``make O=<dir> <dir>/libendocast.a``) so that the SIMD kernels
   get exactly the project's per-file ISA flags. ``-fPIC`` is added because
-  the archive is linked into a shared Python extension. The PNG and EXR
-  writers and the DICOM reader are built without their libraries
-  (WITH_PNG=0 WITH_EXR=0 WITH_DICOM=0: no run-time dependency on libpng,
-  OpenEXR or GDCM); gzip NRRD support follows pkg-config's answer for
-  zlib.
+  the archive is linked into a shared Python extension. The PNG writers
+  and encoders (libpng), gzip NRRD (zlib) and the DICOM reader (GDCM) are
+  built when the Makefile finds their libraries, as for the command-line
+  tools; the OpenEXR writer is left out (WITH_EXR=0). The libraries to
+  link come from the Makefile itself (``make print-io-libs``).
 
 * ``make_ffi`` builds the cffi declarations from the public headers: the C
   preprocessor expands ``include/ec_io.h`` (which includes
@@ -17,8 +17,8 @@ Two steps run at build time, both driven by setup.py:
   empty (cffi knows ``size_t`` and the fixed-width types itself) and with
   ``__attribute__(x)`` defined away, so that ``EC_API`` expands to nothing.
   Everything from endocast.h is kept; of ec_io.h, its types and the
-  reader functions in IO_FUNCTIONS (so that the archive members of the
-  writers and of optional readers such as DICOM are not linked in).
+  functions in IO_FUNCTIONS (the readers, the path interpolation and the
+  in-memory PNG encoders; the file writers are left out).
   Object-like ``EC_*`` macros are read back with ``-dM`` and declared as
   constants whose values the C compiler supplies. Nothing in the cdef is
   written by hand except the one Python callback the binding defines.
@@ -42,8 +42,10 @@ HEADERS = ("endocast.h", "ec_io.h")
 # left out of the cdef).
 IO_FUNCTIONS = frozenset((
     "ec_io_features", "ec_io_read_options_init_size", "ec_io_read_nrrd",
-    "ec_io_read_raw", "ec_io_volume_free", "ec_io_volume_desc",
-    "ec_io_read_tf", "ec_io_read_path", "ec_io_free",
+    "ec_io_read_raw", "ec_io_read_dicom", "ec_io_volume_free",
+    "ec_io_volume_desc", "ec_io_read_tf", "ec_io_read_path",
+    "ec_io_path_frames", "ec_io_encode_png", "ec_io_encode_png_gray",
+    "ec_io_free",
 ))
 
 # Declared in addition to the headers: the trampoline through which the
@@ -96,16 +98,6 @@ def _run(cmd: Sequence[str], **kw) -> str:
             % (res.returncode, " ".join(cmd), res.stdout, res.stderr)
         )
     return res.stdout
-
-
-def _pkg_config_exists(name: str) -> bool:
-    exe = os.environ.get("PKG_CONFIG", "pkg-config")
-    if shutil.which(exe) is None:
-        return False
-    return subprocess.run(
-        [exe, "--exists", name], stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL
-    ).returncode == 0
 
 
 # ------------------------------------------------------------ cdef
@@ -220,7 +212,18 @@ class LibraryBuild:
 
     archive: str
     libraries: List[str] = field(default_factory=list)
+    library_dirs: List[str] = field(default_factory=list)
     with_zlib: bool = False
+
+
+def _make_env() -> Dict[str, str]:
+    """The environment for a nested make: a make that runs pip (make
+    check-python) must not pass its own command-line variables (O=...) or
+    jobserver down."""
+    env = dict(os.environ)
+    for var in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES"):
+        env.pop(var, None)
+    return env
 
 
 def build_static_library(root: str, out_dir: str) -> LibraryBuild:
@@ -231,24 +234,22 @@ def build_static_library(root: str, out_dir: str) -> LibraryBuild:
     make = os.environ.get("MAKE", "make")
     if shutil.which(make) is None:
         raise BuildError("GNU make is needed to build libendocast.a")
-    with_zlib = _pkg_config_exists("zlib")
     archive = os.path.join(out_dir, "libendocast.a")
-    env = dict(os.environ)
-    # A make that runs pip (make check-python) must not pass its own
-    # command-line variables (O=...) or jobserver down to this one.
-    for var in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES"):
-        env.pop(var, None)
-    cmd = [
-        make, "--no-print-directory", "-C", root, "O=" + out_dir,
-        "CFLAGS=-fPIC", "WITH_PNG=0", "WITH_EXR=0", "WITH_DICOM=0",
-        "WITH_ZLIB=%d" % with_zlib, archive,
-    ]
+    env = _make_env()
+    opts = ["O=" + out_dir, "CFLAGS=-fPIC", "WITH_EXR=0"]
+    cmd = [make, "--no-print-directory", "-C", root] + opts + [archive]
     sys.stderr.write("endocast: %s\n" % " ".join(cmd))
     _run(cmd, env=env)
     if not os.path.isfile(archive):
         raise BuildError("make did not produce %s" % archive)
-    libs = (["z"] if with_zlib else []) + ["m", "pthread"]
-    return LibraryBuild(archive=archive, libraries=libs, with_zlib=with_zlib)
+    flags = shlex.split(_run([make, "--no-print-directory", "-s", "-C", root]
+                             + opts + ["print-io-libs"], env=env))
+    libs = [f[2:] for f in flags if f.startswith("-l")]
+    dirs = [f[2:] for f in flags if f.startswith("-L")]
+    libs = [lib for i, lib in enumerate(libs) if lib not in libs[:i]]
+    libs += [x for x in ("m", "pthread") if x not in libs]
+    return LibraryBuild(archive=archive, libraries=libs, library_dirs=dirs,
+                        with_zlib="z" in libs)
 
 
 def make_ffi(root: str, lib: LibraryBuild):
@@ -264,6 +265,7 @@ def make_ffi(root: str, lib: LibraryBuild):
         include_dirs=[os.path.join(root, "include")],
         extra_objects=[lib.archive],
         libraries=lib.libraries,
+        library_dirs=lib.library_dirs,
     )
     return ffi
 

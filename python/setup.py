@@ -48,6 +48,7 @@ class BuildEndocast(build_ext):
                 ext.include_dirs = [os.path.join(root, "include")]
                 ext.extra_objects = [lib.archive]
                 ext.libraries = list(lib.libraries)
+                ext.library_dirs = list(lib.library_dirs)
                 ext.depends = [lib.archive]
         super().run()
 

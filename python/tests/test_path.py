@@ -253,7 +253,7 @@ def test_refuses_bad_inputs(bent, tmp_path, capsys):
         plan_path(vol, (1.0, 0.0, 1.0), ORIGIN, START, END, lumen_hu=-500)
     with pytest.raises(PathError, match="same point|single point"):
         plan_path(vol, SPACING, ORIGIN, START, START, lumen_hu=-500)
-    # A directory (a DICOM series) is not readable by this binding.
+    # A directory without a DICOM series (read as one).
     rc = _cli("--volume", tmp_path, "--lumen", "-500", "--from", _xyz(START),
               "--to", _xyz(END), "--out", tmp_path / "no.path")
     err = capsys.readouterr().err

@@ -149,8 +149,10 @@ def test_stats_and_info():
     assert endocast.isa_supported("scalar") and endocast.isa_supported("auto")
     assert endocast.isa_best() in endocast.ISAS
     assert "progressive" in endocast.METHODS
-    # the binding is built without the writers and the DICOM reader
-    assert not {"png", "exr", "dicom"} & set(endocast.io_features())
+    # the binding is built without the EXR writer; PNG, gzip and DICOM
+    # follow the libraries found at build time
+    feats = set(endocast.io_features())
+    assert "exr" not in feats and feats <= {"png", "gzip", "dicom"}
 
 
 def test_frame_stats(tube_renderer):

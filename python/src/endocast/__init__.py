@@ -32,8 +32,9 @@ from ._errors import (BadState, Cancelled, DtypeError, EndocastError,
 from ._core import (GRADIENTS, INTERPS, ISAS, METHODS, OUTPUTS, PRECISIONS,
                     SETTINGS_ALIASES, SETTINGS_FIELDS, Context, FrameStats,
                     LevelCallback, LevelInfo, LevelStats, Pyramid, Renderer,
-                    TransferFunction, Volume, method_value)
-from ._io import NrrdVolume, io_features, read_nrrd, read_path, read_tf
+                    TransferFunction, Volume, camera_ray, method_value)
+from ._io import (NrrdVolume, encode_png, encode_png_gray, io_features,
+                  path_frames, read_nrrd, read_path, read_tf, read_volume)
 from ._render import CLI_DEFAULTS, RenderResult, render
 from .path import PathError, plan_path
 
@@ -69,7 +70,8 @@ __all__ = [
     "NoTransferFunction", "NonFinite", "NrrdVolume", "OUTPUTS", "OutOfMemory",
     "Overflow", "PRECISIONS", "PathError", "Pyramid", "RenderResult", "Renderer",
     "SETTINGS_ALIASES", "SETTINGS_FIELDS", "ThreadError", "TransferFunction",
-    "Unsupported", "Volume", "CLI_DEFAULTS", "ffi", "io_features", "isa_best",
-    "isa_supported", "lib", "method_value", "plan_path", "read_nrrd", "read_path",
-    "read_tf", "render", "status_str", "version",
+    "Unsupported", "Volume", "CLI_DEFAULTS", "camera_ray", "encode_png",
+    "encode_png_gray", "ffi", "io_features", "isa_best", "isa_supported", "lib",
+    "method_value", "path_frames", "plan_path", "read_nrrd", "read_path",
+    "read_tf", "read_volume", "render", "status_str", "version",
 ]

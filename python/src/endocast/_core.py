@@ -907,3 +907,31 @@ class Renderer(_Closable):
         """(height, width) float32 opacity (EC_OUT_ALPHA). A view like
         rgba; None if not requested."""
         return self._output(lib.EC_OUT_ALPHA, 1)
+
+
+def camera_ray(eye: Vec3, dir: Vec3, up: Vec3, fov: float,
+               size: Tuple[int, int], x: int, y: int) -> np.ndarray:
+    """The unit direction (float32, 3) of the ray through the centre of
+    pixel (x, y) (y = 0 the top row) of a (width, height) image
+    (ec_camera_ray): bitwise the direction the renderer casts, so the
+    pixel's depth Z puts its first non-empty sample at eye + Z * dir.
+    Raises InvalidArgument for a pixel outside the image or a bad camera."""
+    cam = Renderer._camera(eye, dir, up, fov)
+    try:
+        w, h = (int(v) for v in size)
+        px, py = int(x), int(y)
+    except (TypeError, ValueError):
+        raise InvalidArgument(lib.EC_EINVAL, "size must be (width, height) and "
+                              "x, y ints", "camera_ray") from None
+    out = ffi.new("float[3]")
+    try:
+        st = lib.ec_camera_ray(cam, w, h, px, py, out)
+    except OverflowError as e:
+        raise InvalidArgument(lib.EC_EINVAL, str(e), "camera_ray") from None
+    if st != lib.EC_OK:
+        raise make_error(st, "pixel (%d, %d) of a %dx%d image, camera eye %s "
+                         "dir %s up %s fov %g" % (px, py, w, h, list(cam.eye),
+                                                  list(cam.forward),
+                                                  list(cam.up), cam.fov_deg),
+                         "ec_camera_ray")
+    return np.array([out[0], out[1], out[2]], dtype=np.float32)

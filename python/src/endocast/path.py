@@ -494,14 +494,14 @@ def _parser() -> argparse.ArgumentParser:
         "6-connected to the start; the path follows the lumen's centre "
         "(minimal cost 1/(eps+d)^p, d the distance to the wall), smoothed, "
         "resampled evenly, with rotation-minimising up vectors.",
-        epilog="Volumes: NRRD only (.nrrd or .nhdr, axis-aligned), read with "
-        "the library's reader; DICOM directories are not supported because "
-        "this Python binding is built without the DICOM reader. Points are "
+        epilog="Volumes: NRRD (.nrrd or .nhdr, axis-aligned) or a directory "
+        "holding one DICOM series (when the binding was built with GDCM), "
+        "read with the library's readers. Points are "
         "world mm as in path files: origin + (i, j, k) * spacing. Exit "
         "status 1 when a point lies outside the volume or the lumen, or the "
         "two are not connected.")
-    p.add_argument("--volume", required=True, metavar="FILE",
-                   help="the volume (.nrrd / .nhdr)")
+    p.add_argument("--volume", required=True, metavar="FILE|DIR",
+                   help="the volume (.nrrd / .nhdr, or a DICOM directory)")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--lumen", type=float, metavar="HU",
                    help="the lumen is the voxels below HU (e.g. -900 for air)")
@@ -545,16 +545,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     prog = "endocast-path"
     t0 = time.perf_counter()
     try:
-        if os.path.isdir(args.volume):
-            raise PathError("%s is a directory: DICOM series are not supported "
-                            "by this build of the Python binding (no DICOM "
-                            "reader); convert it to NRRD" % args.volume)
         from ._errors import EndocastError
-        from ._io import read_nrrd, read_tf
+        from ._io import read_tf, read_volume
         try:
-            vol = read_nrrd(args.volume)
+            vol = read_volume(args.volume)
             nodes = None if args.tf is None else read_tf(args.tf)
         except EndocastError as e:
+            if os.path.isdir(args.volume):
+                raise PathError("DICOM series %s: %s" % (args.volume, e)) from None
             raise PathError(str(e)) from None
         info: dict = {}
         cams = plan_path(vol, start=args.start, end=args.end,
