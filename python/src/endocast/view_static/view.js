@@ -487,7 +487,24 @@
     if (!(vhi > vlo)) vhi = vlo + 1;
     moveStep = Math.max(0.5, 2 * Math.min(...i.spacing));
     Object.assign(cam, i.camera);
-    form.elements.fov.value = String(i.camera.fov);
+    // a camera in the page's address: ?eye=X,Y,Z&dir=X,Y,Z&up=X,Y,Z&fov=F&size=WxH
+    const q = new URLSearchParams(location.search);
+    for (const k of ["eye", "dir", "up"]) {
+      const v = (q.get(k) || "").split(",").map(Number);
+      if (v.length === 3 && v.every(Number.isFinite)) cam[k] = v;
+    }
+    if (Number(q.get("fov")) > 0) cam.fov = Number(q.get("fov"));
+    if (q.get("size")) {
+      const sel = form.elements.size;
+      if (![...sel.options].some((o) => o.value === q.get("size"))) {
+        const o = document.createElement("option");
+        o.textContent = q.get("size");
+        sel.appendChild(o);
+      }
+      sel.value = q.get("size");
+    }
+    const fromAddress = q.has("eye") || q.has("dir");
+    form.elements.fov.value = String(cam.fov);
     orthonormal();
     drawTf();
     const done = () => { api.ready = true; requestFrame(); };
@@ -498,7 +515,11 @@
           pathRange.max = String(path.length - 1);
           pathRange.disabled = false;
           playBtn.disabled = false;
-          setPathCamera(0);
+          if (fromAddress) {
+            document.getElementById("pathinfo").textContent = path.length + " cameras";
+          } else {
+            setPathCamera(0);
+          }
           done();
         });
     } else {
