@@ -287,8 +287,11 @@ print-io-libs:
 
 # Python binding (python/): a venv in $(O)/py-venv (reused when it works),
 # pip install ./python (its libendocast.a built with -fPIC in $(O)/py-lib),
-# pytest, and pynrrd and OpenEXR when pip can get them (their tests skip
-# otherwise); the tests compare endocast.render with the tools built here.
+# pytest, and pynrrd, OpenEXR, scipy, scikit-image and playwright when pip
+# can get them (their tests skip otherwise); the tests compare
+# endocast.render and endocast-view's /render.png with the tools built
+# here, and drive endocast-view's page in Debian's chromium when it is
+# installed (screenshots in $(O)/view-artefacts).
 PY_VENV = $(abspath $(O))/py-venv
 check-python: $(TOOLS)
 	@if ! command -v python3 >/dev/null 2>&1; then \
@@ -302,8 +305,13 @@ check-python: $(TOOLS)
 	    pynrrd openexr || echo "python: pynrrd/OpenEXR not installable: their tests skip"; \
 	$(PY_VENV)/bin/python -m pip install -q --disable-pip-version-check \
 	    scipy scikit-image || echo "python: scipy/scikit-image not installable: the endocast-path tests skip"; \
-	cd python/tests && ENDOCAST_TOOLS=$(abspath $(O)) $(PY_VENV)/bin/python \
-	    -m pytest -q -p no:cacheprovider .; \
+	$(PY_VENV)/bin/python -m pip install -q --disable-pip-version-check \
+	    playwright || echo "python: playwright not installable: the browser tests skip"; \
+	if ! command -v chromium >/dev/null 2>&1; then \
+	    echo "python: no chromium (apt-get install chromium): the browser tests of endocast-view skip"; fi; \
+	cd python/tests && ENDOCAST_TOOLS=$(abspath $(O)) \
+	    ENDOCAST_ARTEFACTS=$(abspath $(O))/view-artefacts $(PY_VENV)/bin/python \
+	    -m pytest -q -p no:cacheprovider -rs .; \
 	echo "check-python: passed in $$(( $$(date +%s) - t0 )) s"
 
 # Sanitizer builds live in their own build directories.
