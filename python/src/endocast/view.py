@@ -340,7 +340,6 @@ class PageRenderer:
                                    levels_sent=0)))
                 return
             t0 = time.perf_counter()
-            isa_name = [None]
 
             def on_level(info) -> bool:
                 if self.latest != mine:
@@ -379,7 +378,6 @@ class PageRenderer:
                 self.log.add(record)
                 write(message(dict(type="end", id=fid, error=str(e))))
                 return
-            del isa_name
             record["cancelled"] = stats.cancelled
             self.log.add(record)
             write(message(dict(
