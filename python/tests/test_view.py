@@ -364,3 +364,89 @@ def test_chest_ct_carina_screenshot(chest_ct, browser):
     finally:
         pg.close()
         srv.stop()
+
+
+def test_settings_tf_editor_and_path_play(server, browser):
+    """Each setting, a TF edit and a preset give a new frame; the method
+    and the preview level change the levels a frame has; Play walks the
+    path's interpolated cameras."""
+    pg = Page(browser, server.url)
+    p = pg.page
+    try:
+        pg.wait_complete(1)
+        f = pg.attr("frame")
+        p.select_option("select[name=method]", "brute")
+        pg.wait_complete(f + 1)
+        assert pg.attr("levels") == 1
+        f = pg.attr("frame")
+        p.select_option("select[name=method]", "progressive")
+        pg.wait_complete(f + 1)
+        f = pg.attr("frame")
+        p.select_option("select[name=ns]", "8")
+        pg.wait_complete(f + 1)
+        assert pg.attr("levels") == 4
+        f = pg.attr("frame")
+        p.select_option("select[name=max_level]", "1")
+        pg.wait_complete(f + 1)
+        assert pg.attr("levels") == 2  # a preview: stopped after level 1
+        f = pg.attr("frame")
+        p.select_option("select[name=max_level]", "-1")
+        pg.wait_complete(f + 1)
+        shaded = pg.pixels()
+        f = pg.attr("frame")
+        p.uncheck("input[name=shade]")
+        pg.wait_complete(f + 1)
+        assert pg.pixels() != shaded
+        for sel, value in (("select[name=gradient]", "cell"),
+                           ("select[name=leaf]", "8"),
+                           ("select[name=size]", "128x128")):
+            f = pg.attr("frame")
+            p.select_option(sel, value)
+            pg.wait_complete(f + 1)
+        assert p.evaluate("document.getElementById('view').width") == 128
+        # the TF editor: drag the highest node down to half its opacity
+        before = pg.pixels()
+        nodes = p.evaluate("window.endocastView.frames.length")
+        box = p.locator("#tf").bounding_box()
+        f = pg.attr("frame")
+        tf = endocast.read_tf(server_tf(server))
+        n = tf[-1]
+        x, y = tf_xy(p, float(n[0]), float(n[4]))
+        p.mouse.move(box["x"] + x, box["y"] + y)
+        p.mouse.down()
+        p.mouse.move(box["x"] + x, box["y"] + box["height"] * 0.7, steps=3)
+        p.mouse.up()
+        pg.wait_complete(f + 1)
+        assert pg.pixels() != before
+        assert p.evaluate("window.endocastView.frames.length") > nodes
+        f, dragged = pg.attr("frame"), pg.pixels()
+        p.click("button[data-preset=colon]")
+        pg.wait_complete(f + 1)
+        assert pg.pixels() != dragged
+        # Play along the path: the camera follows the interpolated path
+        f = pg.attr("frame")
+        p.click("#play")
+        pg.wait_complete(f + 3)
+        p.click("#play")
+        assert "camera" in p.inner_text("#pathinfo")
+        pos = int(p.input_value("#pathpos"))
+        assert pos >= 2
+        assert pg.errors == [], pg.errors
+    finally:
+        pg.close()
+
+
+def server_tf(srv: Server) -> str:
+    """The --tf file of a Server started by the module's fixture."""
+    args = srv.proc.args
+    return args[args.index("--tf") + 1]
+
+
+def tf_xy(page, value: float, opacity: float):
+    """Where the TF editor draws a node (canvas pixels, as view.js maps
+    them)."""
+    return page.evaluate("""([v, a]) => { const c = document.getElementById('tf');
+        const r = c.getBoundingClientRect();
+        return [window.endocastView.tfX(v) * r.width / c.width,
+                window.endocastView.tfY(a) * r.height / c.height]; }""",
+                         [value, opacity])

@@ -314,6 +314,8 @@
   const ty = (a) => tfc.height - 6 - a * (tfc.height - 12);
   const fromX = (x) => vlo + (x - 6) / (tfc.width - 12) * (vhi - vlo);
   const fromY = (y) => Math.min(1, Math.max(0, (tfc.height - 6 - y) / (tfc.height - 12)));
+  api.tfX = tx;   // for tests: where a node is drawn
+  api.tfY = ty;
   const hex = (n) => "#" + [1, 2, 3].map((i) =>
     Math.round(Math.min(1, Math.max(0, n[i])) * 255).toString(16).padStart(2, "0")).join("");
   function drawTf() {
@@ -481,8 +483,12 @@
     e.step.value = String(s.step);
     e.shade.checked = !!s.shade;
     tf = i.tf.map((n) => n.slice());
+    // the editor spans the data's values from -1100 up to 300 past the
+    // highest node of the TF and the presets (at least 400)
+    const top = Math.max(400, ...[i.tf].concat(Object.values(i.presets))
+      .filter((t) => t.length).map((t) => t[t.length - 1][0]));
     vlo = Math.max(i.value_range[0], -1100);
-    vhi = Math.min(i.value_range[1], 2000);
+    vhi = Math.min(i.value_range[1], top + 300);
     if (tf.length) { vlo = Math.min(vlo, tf[0][0]); vhi = Math.max(vhi, tf[tf.length - 1][0]); }
     if (!(vhi > vlo)) vhi = vlo + 1;
     moveStep = Math.max(0.5, 2 * Math.min(...i.spacing));
