@@ -126,6 +126,26 @@ def test_render_png_is_the_cli_png_phantom(server, bronchus, tools, cli_features
     assert a != b
 
 
+def test_render_png_follows_the_command_line_settings(bronchus, tools, cli_features,
+                                                    tmp_path):
+    _needs_png(cli_features)
+    opts = ["--method", "block", "--gradient", "cell", "--shade", "off",
+            "--leaf", "8", "--step", "0.9", "--ns", "8"]
+    srv = Server(["--volume", str(bronchus["nrrd"]), "--tf", str(bronchus["tf"])]
+                 + opts)
+    try:
+        _same_as_cli(srv, tools, bronchus["nrrd"], bronchus["tf"], tmp_path,
+                     dict(eye="60,70,90", dir="0.1,0.2,1", size="80x60"),
+                     ["--eye=60,70,90", "--dir=0.1,0.2,1", "--size", "80x60"] + opts)
+        _same_as_cli(srv, tools, bronchus["nrrd"], bronchus["tf"], tmp_path,
+                     dict(eye="60,70,90", dir="0.1,0.2,1", size="80x60"),
+                     ["--eye=60,70,90", "--dir=0.1,0.2,1", "--size", "80x60",
+                      "--method", "brute", "--gradient", "cell", "--shade", "off",
+                      "--step", "0.9"])  # lossless: brute force's bytes
+    finally:
+        srv.stop()
+
+
 @pytest.mark.parametrize("query, says", [
     ("size=2049x16", "2048"),
     ("size=16x4096", "2048"),
@@ -370,6 +390,8 @@ def test_settings_tf_editor_and_path_play(server, browser):
     """Each setting, a TF edit and a preset give a new frame; the method
     and the preview level change the levels a frame has; Play walks the
     path's interpolated cameras."""
+    code, png_before, _ = server.get("/render.png?size=64x48")
+    assert code == 200
     pg = Page(browser, server.url)
     p = pg.page
     try:
@@ -432,6 +454,8 @@ def test_settings_tf_editor_and_path_play(server, browser):
         pos = int(p.input_value("#pathpos"))
         assert pos >= 2
         assert pg.errors == [], pg.errors
+        # the page's edits leave /render.png as the command line made it
+        assert server.get("/render.png?size=64x48")[1] == png_before
     finally:
         pg.close()
 
