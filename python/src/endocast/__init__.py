@@ -10,9 +10,13 @@ points are (x, y, z) in mm. Quick use::
     out.rgba   # (256, 256, 4) float32, premultiplied
 
 The object API (Volume, Pyramid, TransferFunction, Renderer) keeps the
-pyramid and renderer for a fly-through. ``plan_path`` (module
-``endocast.path``, command ``endocast-path``; needs scipy and scikit-image)
-plans a camera path along a lumen. Every library status other than
+pyramid and renderer for a fly-through. ``read_volume`` reads NRRD, raw or
+a DICOM directory with the library's readers, ``path_frames`` interpolates
+a path's cameras, ``camera_ray`` gives a pixel's ray and ``encode_png``
+the PNG bytes the CLI writes. ``plan_path`` (module ``endocast.path``,
+command ``endocast-path``; needs scipy and scikit-image) plans a camera
+path along a lumen; ``endocast-view`` (module ``endocast.view``) serves a
+fly-through viewer in the browser. Every library status other than
 EC_OK raises an EndocastError subclass carrying the library's message.
 
 The C library's functions and constants are reachable as ``endocast.lib``
