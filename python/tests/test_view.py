@@ -146,6 +146,91 @@ def test_render_png_follows_the_command_line_settings(bronchus, tools, cli_featu
         srv.stop()
 
 
+def _post_frame(srv: Server, req: dict):
+    """The messages of one /api/frame answer: [(header, payload bytes)]."""
+    import json
+    import struct
+    r = urllib.request.Request(srv.url + "api/frame", data=json.dumps(req).encode(),
+                               headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(r, timeout=120) as resp:
+        data = resp.read()
+    out, pos = [], 0
+    while pos < len(data):
+        nj, nb = struct.unpack_from("<II", data, pos)
+        head = json.loads(data[pos + 8:pos + 8 + nj])
+        out.append((head, data[pos + 8 + nj:pos + 8 + nj + nb]))
+        pos += 8 + nj + nb
+    assert pos == len(data)
+    return out
+
+
+def test_frame_stream_is_the_level_callback(server, bronchus):
+    """/api/frame streams each level as endocast.render's level callback
+    sees it (8-bit), in order, then the end with the frame's statistics."""
+    import numpy as np
+    cams = endocast.read_path(bronchus["path"])
+    c = [float(x) for x in cams[7]]
+    size = (96, 72)
+    req = dict(id=41, eye=c[0:3], dir=c[3:6], up=c[6:9], fov=80.0, size=size,
+               settings=dict(ns=8, gradient="field"))
+    msgs = _post_frame(server, req)
+    levels = [(h, b) for h, b in msgs if h["type"] == "level"]
+    end = msgs[-1][0]
+    assert end["type"] == "end" and not end["cancelled"] and end["id"] == 41
+    assert [h["level"] for h, _ in levels] == [0, 1, 2, 3]
+    assert [h["interval"] for h, _ in levels] == [8, 4, 2, 1]
+    assert end["n_levels"] == 4 and end["levels_sent"] == 4
+    v = endocast.read_volume(bronchus["nrrd"])
+    seen = []
+    res = endocast.render(v.array, v.spacing, endocast.read_tf(bronchus["tf"]),
+                          c[0:3], c[3:6], c[6:9], fov=80.0, size=size,
+                          origin=v.origin, ns=8, gradient="field",
+                          callback=lambda info: seen.append(info.rgba.copy()))
+    assert len(seen) == 4
+    for (h, payload), want in zip(levels, seen):
+        assert (h["width"], h["height"]) == size
+        got = np.frombuffer(payload, np.uint8).reshape(size[1], size[0], 4)
+        q = (np.clip(want, 0, 1) * 255.0 + 0.5).astype(np.uint8)
+        assert np.array_equal(got, q), h["level"]
+    assert end["samples"] == res.stats.samples and end["rays"] == size[0] * size[1]
+    bad = _post_frame(server, dict(req, settings=dict(ns=3)))
+    assert bad[-1][0]["type"] == "end" and "ns" in bad[-1][0]["error"].lower()
+    bad = _post_frame(server, dict(req, size=[4096, 8]))
+    assert "2048" in bad[-1][0]["error"]
+
+
+def test_a_newer_request_cancels_the_stream_in_flight(bronchus):
+    """Without a browser: a second /api/frame while the first waits after
+    its level 0 ends the first after that level, cancelled."""
+    import json
+    import threading
+    srv = Server(["--volume", str(bronchus["nrrd"]), "--tf", str(bronchus["tf"]),
+                  "--ns", "8", "--level-delay", "800"])
+    try:
+        c = [float(x) for x in endocast.read_path(bronchus["path"])[3]]
+        req = dict(eye=c[0:3], dir=c[3:6], up=c[6:9], fov=90, size=[64, 64])
+        first: list = []
+        t = threading.Thread(target=lambda: first.extend(
+            _post_frame(srv, dict(req, id=1))))
+        t.start()
+        deadline = time.time() + 60
+        while time.time() < deadline:  # until the first frame sent a level
+            cur = json.loads(srv.get("/api/log")[1])["current"]
+            if cur and cur["id"] == 1 and cur["levels_sent"] >= 1:
+                break
+            time.sleep(0.05)
+        second = _post_frame(srv, dict(req, id=2))
+        t.join(60)
+        assert [h["level"] for h, _ in first if h["type"] == "level"] == [0]
+        assert first[-1][0]["type"] == "end" and first[-1][0]["cancelled"] is True
+        assert [h["level"] for h, _ in second if h["type"] == "level"] == [0, 1, 2, 3]
+        assert second[-1][0]["cancelled"] is False
+        frames = {r["id"]: r for r in json.loads(srv.get("/api/log")[1])["frames"]}
+        assert frames[1]["cancelled"] and frames[1]["levels_sent"] == 1
+    finally:
+        srv.stop()
+
+
 @pytest.mark.parametrize("query, says", [
     ("size=2049x16", "2048"),
     ("size=16x4096", "2048"),

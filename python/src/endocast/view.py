@@ -43,7 +43,8 @@ HTTP interface (all on 127.0.0.1):
     2048x2048; a malformed or larger request gets 400 with a message.
 ``GET /api/log``
     JSON: the last frames rendered for the page (id, levels sent, levels
-    of the frame, cancelled): what the tests check cancellation with.
+    of the frame, cancelled) and the one rendering now, if any: what the
+    tests check cancellation with.
 """
 
 from __future__ import annotations
@@ -281,6 +282,7 @@ class PageRenderer:
         self.last: Optional[Dict[str, Any]] = None   # depth of the last level sent
         self.last_lock = threading.Lock()
         self.log = FrameLog()
+        self.current: Optional[Dict[str, Any]] = None  # the frame rendering
 
     def _renderer(self, leaf: int, w: int, h: int) -> Renderer:
         if self.key != (leaf, w, h):
@@ -363,6 +365,7 @@ class PageRenderer:
                     time.sleep(self.level_delay)
                 return self.latest != mine
 
+            self.current = record
             try:
                 r = self._renderer(leaf, w, h)
                 self._set_tf(r, req.get("tf"))
@@ -378,6 +381,8 @@ class PageRenderer:
                 self.log.add(record)
                 write(message(dict(type="end", id=fid, error=str(e))))
                 return
+            finally:
+                self.current = None
             record["cancelled"] = stats.cancelled
             self.log.add(record)
             write(message(dict(
@@ -518,7 +523,9 @@ class Handler(BaseHTTPRequestHandler):
                 self._send(200, self.app.scene.slice_png(axis, index),
                            "image/png")
             elif url.path == "/api/log":
-                self._json(dict(frames=self.app.page.log.snapshot()))
+                cur = self.app.page.current
+                self._json(dict(frames=self.app.page.log.snapshot(),
+                                current=dict(cur) if cur else None))
             else:
                 self._error(404, "no such page: %s" % url.path)
         except BadRequest as e:
