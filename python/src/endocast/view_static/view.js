@@ -100,7 +100,7 @@
         if (e.name === "AbortError") return;
         showError("frame request: " + e.message);
       });
-    drawMinimap();
+    drawMinimap(false);
   }
 
   // Messages: [u32 json bytes][u32 binary bytes][json][binary], little endian.
@@ -136,6 +136,7 @@
       if (head.error) showError(head.error);
       else if (!head.cancelled) {
         status(head.isa, head.samples, head.n_levels);
+        drawMinimap(true);   // new slices only between frames
         onFrameComplete();
       }
     }
@@ -263,7 +264,10 @@
     requestFrame();
   });
 
-  form.addEventListener("change", () => requestFrame());
+  form.addEventListener("change", (ev) => {
+    requestFrame();
+    if (ev.target.type !== "number") view.focus();   // keys fly again
+  });
 
   // ---------------------------------------------------------- path
   let path = [], pathPos = 0, playing = false, lastStep = 0;
@@ -425,14 +429,16 @@
     const dw = wmm * s, dh = hmm * s;
     return { ox: (c.width - dw) / 2, oy: (c.height - dh) / 2, kx: dw / pw, ky: dh / ph, dw, dh };
   }
-  function drawMinimap() {
+  // Moves the camera's marks; with fetch, also asks for the slices
+  // through the eye where it left the ones shown.
+  function drawMinimap(fetchSlices) {
     if (!info) return;
     const q = vox(cam.eye);
     const idx = { z: Math.round(q[2]), y: Math.round(q[1]), x: Math.round(q[0]) };
     const lim = { z: info.dims[2], y: info.dims[1], x: info.dims[0] };
     for (const a of ["z", "y", "x"]) {
       const k = Math.min(lim[a] - 1, Math.max(0, idx[a]));
-      if (k !== mapIdx[a]) {
+      if (fetchSlices && k !== mapIdx[a]) {
         mapIdx[a] = k;
         const im = new Image();
         im.onload = () => { if (mapIdx[a] === k) { mapImg[a] = im; paintMap(a); } };
