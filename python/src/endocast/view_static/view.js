@@ -103,27 +103,35 @@
     drawMinimap(false);
   }
 
-  // Messages: [u32 json bytes][u32 binary bytes][json][binary], little endian.
+  // Messages: [u32 json bytes][u32 binary bytes][json][binary], little
+  // endian. Chunks go into one buffer that doubles when full, so a large
+  // frame costs linear time.
   async function readStream(reader, id, key) {
-    let buf = new Uint8Array(0);
+    let buf = new Uint8Array(1 << 16), start = 0, len = 0;
+    const text = new TextDecoder();
     for (;;) {
       const { value, done } = await reader.read();
       if (done) break;
       if (id !== reqSeq) { reader.cancel().catch(() => {}); return; }
-      const next = new Uint8Array(buf.length + value.length);
-      next.set(buf, 0);
-      next.set(value, buf.length);
-      buf = next;
-      for (;;) {
-        if (buf.length < 8) break;
-        const dv = new DataView(buf.buffer, buf.byteOffset, 8);
-        const nj = dv.getUint32(0, true), nb = dv.getUint32(4, true);
-        if (buf.length < 8 + nj + nb) break;
-        const head = JSON.parse(new TextDecoder().decode(buf.subarray(8, 8 + nj)));
-        const payload = buf.subarray(8 + nj, 8 + nj + nb);
-        onMessage(head, payload, id, key);
-        buf = buf.slice(8 + nj + nb);
+      if (len + value.length > buf.length) {
+        const live = len - start;
+        const grown = new Uint8Array(Math.max(2 * buf.length, live + value.length));
+        grown.set(buf.subarray(start, len), 0);
+        buf = grown;
+        start = 0;
+        len = live;
       }
+      buf.set(value, len);
+      len += value.length;
+      while (len - start >= 8) {
+        const dv = new DataView(buf.buffer, buf.byteOffset + start, 8);
+        const nj = dv.getUint32(0, true), nb = dv.getUint32(4, true);
+        if (len - start < 8 + nj + nb) break;
+        const head = JSON.parse(text.decode(buf.subarray(start + 8, start + 8 + nj)));
+        onMessage(head, buf.subarray(start + 8 + nj, start + 8 + nj + nb), id, key);
+        start += 8 + nj + nb;
+      }
+      if (start === len) start = len = 0;
     }
   }
 
