@@ -157,6 +157,16 @@ def _finite(x: float) -> Optional[float]:
     return float(x) if math.isfinite(x) else None
 
 
+def online_cores() -> int:
+    """The online cores (what endocast-render --threads 0 uses), at most
+    EC_THREADS_MAX."""
+    try:
+        n = int(os.sysconf("SC_NPROCESSORS_ONLN"))
+    except (AttributeError, ValueError, OSError):
+        n = os.cpu_count() or 1
+    return max(1, min(n, int(lib.EC_THREADS_MAX)))
+
+
 class Scene:
     """The command line's volume, TF, path and settings, and the
     pyramids built from the volume (one per leaf size, kept)."""
@@ -177,7 +187,7 @@ class Scene:
         if args.path and len(self.path) < 1:
             raise EndocastError(lib.EC_EFORMAT, "camera path %s has no cameras"
                                 % args.path, "endocast-view")
-        self.threads = args.threads
+        self.threads = args.threads or online_cores()
         self.leaf = args.leaf
         self.settings: Dict[str, Any] = dict(CLI_DEFAULTS)
         self.settings.update(method=args.method, ns=args.ns, step=args.step,
@@ -667,6 +677,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     """The endocast-view command."""
     args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
     args.shade = args.shade == "on"
+    if not 0 <= args.threads <= int(lib.EC_THREADS_MAX):
+        print("endocast-view: error: --threads must be 0..%d"
+              % lib.EC_THREADS_MAX, file=sys.stderr)
+        return 2
     if (args.dims is None) != (args.type is None):
         print("endocast-view: error: a raw volume needs --dims and --type",
               file=sys.stderr)
