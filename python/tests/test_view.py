@@ -559,3 +559,18 @@ def tf_xy(page, value: float, opacity: float):
         return [window.endocastView.tfX(v) * r.width / c.width,
                 window.endocastView.tfY(a) * r.height / c.height]; }""",
                          [value, opacity])
+
+
+@pytest.mark.parametrize("opts, says", [
+    (["--ns", "3"], "power of two"),
+    (["--leaf", "99"], "leaf"),
+    (["--step", "-1"], "step"),
+])
+def test_bad_command_line_settings_stop_the_server(bronchus, opts, says):
+    res = subprocess.run([sys.executable, "-m", "endocast.view", "--port", "0",
+                          "--volume", str(bronchus["nrrd"]), "--tf",
+                          str(bronchus["tf"])] + opts,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         universal_newlines=True, timeout=120)
+    assert res.returncode == 1 and says in res.stderr, res.stderr
+    assert "http://" not in res.stdout

@@ -467,7 +467,7 @@ class CliRenderer:
             try:
                 r.check(eye, fwd, up, fov, method=method, **s)
             except EndocastError as e:
-                raise BadRequest("camera: %s" % e) from None
+                raise BadRequest(str(e)) from None
             r.run(eye, fwd, up, fov, method=method, **s)
             return encode_png(r.rgba)
 
@@ -586,6 +586,13 @@ class App:
         self.page = PageRenderer(self.scene, args.level_delay / 1000.0)
         self.cli = CliRenderer(self.scene)
         self.verbose = args.verbose
+        # the command line's settings checked (and the pyramid built) now,
+        # by a 1x1 frame of the default camera
+        try:
+            self.cli.png({"size": ["1x1"]})
+        except BadRequest as e:
+            raise EndocastError(lib.EC_EINVAL, "the command line's settings: %s"
+                                % e) from None
 
 
 def make_server(args: argparse.Namespace) -> ThreadingHTTPServer:
