@@ -11,10 +11,15 @@ points are (x, y, z) in mm. Quick use::
 
 The object API (Volume, Pyramid, TransferFunction, Renderer) keeps the
 pyramid and renderer for a fly-through; renderers of one pyramid, TF and
-step can share one Classification (Renderer.set_class). ``plan_path`` (module
-``endocast.path``, command ``endocast-path``; needs scipy and scikit-image)
-plans a camera path along a lumen. Every library status other than
-EC_OK raises an EndocastError subclass carrying the library's message.
+step can share one Classification (Renderer.set_class). ``read_volume``
+reads NRRD, raw or a DICOM directory with the library's readers,
+``path_frames`` interpolates a path's cameras, ``camera_ray`` gives a
+pixel's ray and ``encode_png`` the PNG bytes the CLI writes. ``plan_path``
+(module ``endocast.path``, command ``endocast-path``; needs scipy and
+scikit-image) plans a camera path along a lumen; ``endocast-view`` (module
+``endocast.view``) serves a fly-through viewer in the browser. Every
+library status other than EC_OK raises an EndocastError subclass carrying
+the library's message.
 
 The C library's functions and constants are reachable as ``endocast.lib``
 (cffi, generated from include/endocast.h and include/ec_io.h), and every
@@ -34,8 +39,9 @@ from ._core import (GRADIENTS, INTERPS, ISAS, METHODS, OUTPUTS, PRECISIONS,
                     SETTINGS_ALIASES, SETTINGS_FIELDS, Classification,
                     Context, FrameStats,
                     LevelCallback, LevelInfo, LevelStats, Pyramid, Renderer,
-                    TransferFunction, Volume, method_value)
-from ._io import NrrdVolume, io_features, read_nrrd, read_path, read_tf
+                    TransferFunction, Volume, camera_ray, method_value)
+from ._io import (NrrdVolume, encode_png, encode_png_gray, io_features,
+                  path_frames, read_nrrd, read_path, read_tf, read_volume)
 from ._render import CLI_DEFAULTS, RenderResult, render
 from .path import PathError, plan_path
 
@@ -71,7 +77,8 @@ __all__ = [
     "NoTransferFunction", "NonFinite", "NrrdVolume", "OUTPUTS", "OutOfMemory",
     "Overflow", "PRECISIONS", "PathError", "Pyramid", "RenderResult", "Renderer",
     "SETTINGS_ALIASES", "SETTINGS_FIELDS", "ThreadError", "TransferFunction",
-    "Unsupported", "Volume", "CLI_DEFAULTS", "ffi", "io_features", "isa_best",
-    "isa_supported", "lib", "method_value", "plan_path", "read_nrrd", "read_path",
-    "read_tf", "render", "status_str", "version",
+    "Unsupported", "Volume", "CLI_DEFAULTS", "camera_ray", "encode_png",
+    "encode_png_gray", "ffi", "io_features", "isa_best", "isa_supported", "lib",
+    "method_value", "path_frames", "plan_path", "read_nrrd", "read_path",
+    "read_tf", "read_volume", "render", "status_str", "version",
 ]
