@@ -1813,6 +1813,9 @@ static void test_png_encode(void **state)
     static float rgba[W * H * 4], padded[H * (W * 4 + PAD)];
     static float plane[W * H], plane_padded[H * (W + PAD)];
     static unsigned char file[1 << 16];
+#if T_PNG
+    static unsigned char dec[W * H * 4];
+#endif
     char p[1024];
     void *out = NULL, *out2 = NULL;
     size_t n = 0, n2 = 0, nf;
@@ -1871,7 +1874,6 @@ static void test_png_encode(void **state)
 #if T_PNG
     /* Round trip through libpng's reader. */
     {
-        static unsigned char dec[W * H * 4];
         png_image img;
         memset(&img, 0, sizeof img);
         img.version = PNG_IMAGE_VERSION;
