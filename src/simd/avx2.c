@@ -50,9 +50,9 @@
 #define KNAME(x) avx2_##x
 #define KSMALL(type) ec__kern_avx2x4(type)
 /* Eight 32-bit loads at byte offsets, assembled into a vector. On the
- * Xeons these kernels were measured on (docs/ALGORITHM.md section 8) the
- * hardware gather (vpgatherdd) takes longer than the eight loads; both
- * give the same bits. */
+ * Xeons these kernels were first measured on and on a Zen 5 EPYC
+ * (docs/ALGORITHM.md section 8) the hardware gather (vpgatherdd) takes
+ * longer than the eight loads; both give the same bits. */
 static inline __m256i avx2_gather(const unsigned char *b, __m256i off)
 {
     uint32_t o[8];   /* offsets are >= 0: no sign extension */
