@@ -1562,6 +1562,48 @@ static void write_bomb(const char *path, size_t pad)
     free(junk);
 }
 
+/* A gzip volume of 4 MiB that compresses about 2x (CT-like): its buffer
+ * is allocated once, at its size, so the reader's peak is the data and
+ * its chunks, not the data and a half-size copy of it (1.5 times). */
+static void test_gzip_peak(void **state)
+{
+    enum { N = 128 };
+    const size_t nvox = (size_t)N * N * N, need = nvox * 2;
+    const char *hdr = "NRRD0004\ntype: ushort\ndimension: 3\n"
+                      "sizes: 128 128 128\nendian: little\n"
+                      "encoding: gzip\n\n";
+    unsigned char *le = (unsigned char *)malloc(need);
+    char p[1024];
+    ec_io_read_options o;
+    count_alloc c;
+    ec_io_volume v;
+    uint32_t x = 12345u;
+    size_t i;
+    (void)state;
+    assert_non_null(le);
+    for (i = 0; i < nvox; i++) {
+        /* a smooth ramp plus 6 bits of noise */
+        unsigned val;
+        x = x * 1664525u + 1013904223u;
+        val = (unsigned)((i % N) * 64u + (x >> 26));
+        le[2 * i] = (unsigned char)(val & 0xffu);
+        le[2 * i + 1] = (unsigned char)(val >> 8);
+    }
+    tpath(p, sizeof p, "peak.nrrd");
+    write_gzip_nrrd(p, hdr, le, need);
+    counted_options(&o, &c);
+    assert_int_equal(read_counted(p, &o, &v), EC_OK);
+    assert_true(v.bytes == need);
+    assert_memory_equal(v.data, le, need);
+    /* the data, two 64 KiB chunks, zlib's state and the header's lines */
+    assert_true(c.peak < need + ((size_t)512 << 10));
+    ec_io_volume_free(&v);
+    assert_true(c.live == 0);
+    assert_int_equal(c.allocs, c.frees);
+    unlink(p);
+    free(le);
+}
+
 static void test_gzip_bomb(void **state)
 {
     char p[1024];
@@ -2035,6 +2077,7 @@ int main(void)
         cmocka_unit_test(test_nrrd_data_file_rule),
 #if T_ZLIB
         cmocka_unit_test(test_gzip_bomb),
+        cmocka_unit_test(test_gzip_peak),
 #endif
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);

@@ -33,6 +33,9 @@
 #define NRRD_DIM_MAX 16
 /* I/O chunk for skipping and inflating. */
 #define NRRD_CHUNK 65536
+/* Gzip data decoding to at most this many times the encoded bytes left
+ * in the file get their output buffer at its full size at once. */
+#define NRRD_PREALLOC_RATIO 8.0
 
 /* Input sample types (NT_I32 is converted to EC_I16). */
 enum { NT_NONE = 0, NT_U8, NT_U16, NT_I16, NT_I32, NT_F32 };
@@ -737,9 +740,11 @@ static void nrrd_zfree(voidpf user, voidpf p)
 }
 
 /* Gzip (or zlib) encoding: inflates, drops byte_skip bytes of the
- * decompressed stream, keeps the next `need` bytes. The output buffer grows
- * with the data actually decompressed, so a lying header over a small file
- * never allocates the full claimed size. With a ratio limit, a file whose
+ * decompressed stream, keeps the next `need` bytes. The output buffer is
+ * allocated whole when the file holds at least need / NRRD_PREALLOC_RATIO
+ * encoded bytes, else it grows with the data actually decompressed, so a
+ * header lying over a small file never allocates more than a bounded
+ * multiple of the file's size. With a ratio limit, a file whose
  * size cannot hold `skip + need` bytes at that ratio is refused before
  * inflating, and inflating stops as soon as the output outgrows the input
  * read so far times the ratio (plus one chunk). */
@@ -755,6 +760,7 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
     size_t skip = h->byte_skip > 0 ? (size_t)h->byte_skip : 0;
     const uint32_t ratio = e->opt->max_ratio;
     double consumed = 0.0, produced_all = 0.0;
+    double enc = -1.0; /* encoded bytes left in the file, -1: unknown */
     int eof = 0;
     int zr;
     ec_status st = EC_OK;
@@ -763,29 +769,29 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
     if (h->byte_skip == -1)
         return nrrd_fail(e, EC_EFORMAT,
                          "byte skip -1 is only valid with raw encoding");
-    if (ratio > 0) {
-        /* The encoded bytes left in the file bound what they can decode
-         * to. */
+    {
         long pos = ftell(f);
         if (pos >= 0 && fseek(f, 0, SEEK_END) == 0) {
             long end = ftell(f);
             if (fseek(f, pos, SEEK_SET) != 0)
                 return nrrd_fail(e, EC_EIO, "cannot seek in the data file");
-            if (end >= pos) {
-                double enc = (double)(end - pos);
-                double dec = (double)need + (double)skip;
-                if (dec > enc * (double)ratio + (double)NRRD_CHUNK)
-                    return nrrd_fail(
-                        e, EC_EOVERFLOW,
-                        "gzip data of %ld bytes would decode to %.0f "
-                        "bytes: ratio above the reader's max_ratio %lu",
-                        end - pos, dec, (unsigned long)ratio);
-            }
+            if (end >= pos)
+                enc = (double)(end - pos);
         } else {
             clearerr(f);
             if (pos >= 0 && fseek(f, pos, SEEK_SET) != 0)
                 return nrrd_fail(e, EC_EIO, "cannot seek in the data file");
         }
+    }
+    if (ratio > 0 && enc >= 0.0) {
+        /* The encoded bytes left in the file bound what they can decode
+         * to. */
+        double dec = (double)need + (double)skip;
+        if (dec > enc * (double)ratio + (double)NRRD_CHUNK)
+            return nrrd_fail(e, EC_EOVERFLOW,
+                             "gzip data of %.0f bytes would decode to %.0f "
+                             "bytes: ratio above the reader's max_ratio %lu",
+                             enc, dec, (unsigned long)ratio);
     }
     memset(&zs, 0, sizeof zs);
     zs.zalloc = nrrd_zalloc;
@@ -795,7 +801,16 @@ static ec_status nrrd_read_gzip_data(FILE *f, const nrrd_hdr *h, size_t need,
         return nrrd_fail(e, EC_ENOMEM, "cannot initialize zlib");
     in = (unsigned char *)ec__io_alloc(e->opt, NRRD_CHUNK);
     scratch = (unsigned char *)ec__io_alloc(e->opt, NRRD_CHUNK);
-    cap = need < ((size_t)1 << 20) ? need : ((size_t)1 << 20);
+    /* The output takes its full size at once where the file is large
+     * enough to hold it at NRRD_PREALLOC_RATIO (CT data compress 2-4x):
+     * no copies as it grows, and a peak of the data alone. Otherwise it
+     * starts at 1 MiB and doubles with the data actually decompressed,
+     * so that a header lying over a small file allocates at most about
+     * twice what the file decodes to. */
+    if (enc >= 0.0 && (double)need <= enc * NRRD_PREALLOC_RATIO)
+        cap = need;
+    else
+        cap = need < ((size_t)1 << 20) ? need : ((size_t)1 << 20);
     buf = (unsigned char *)ec__io_alloc(e->opt, cap);
     if (in == NULL || scratch == NULL || buf == NULL) {
         st = nrrd_fail(e, EC_ENOMEM, "out of memory");
